@@ -72,25 +72,42 @@ def step_cost(registry, scheme: str, n: int, h_ratio: float | None = None, budge
             "memory_mb": cost["memory_mb"], "max_rss_mb": _max_rss_mb()}
 
 
-def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3) -> dict:
-    """Cost per cell-step of a hand-fused loop of the same first-order FV scheme (HLL on W,
-    Berthon-Foucher source, the bump's boundaries): the floor a plugin-composed loop is
-    measured against."""
-    from ._fused import fused_hydrostatic_upwind
-
+def _bump(n: int):
     a, b = 0.0, 25.0
     dx = (b - a) / n
     x = a + (np.arange(n) + 0.5) * dx
     z = np.where((x > 8) & (x < 12), 0.2 - 0.05 * (x - 10) ** 2, 0.0)
+    return dx, z
+
+
+#: Which hand-fused loop each built-in scheme (with its defaults) is measured against.
+FUSED_FOR = {"hydrostatic-upwind": "hand-fused hydrostatic-upwind", "sph-wb": "hand-fused sph-wb nearest"}
+
+
+def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3, scheme: str = "hydrostatic-upwind") -> dict:
+    """Cost per particle-step of a hand-fused loop of the same first-order scheme (HLL on W,
+    the scheme's default source and averages, the bump's boundaries; for sph-wb the cubic
+    spline with h = dx, nearest neighbours): the floor a plugin-composed loop is measured
+    against."""
+    from ._fused import fused_hydrostatic_upwind, fused_sph_nearest
+
+    dx, z = _bump(n)
+    if scheme == "sph-wb":
+        w = 0.5 / dx  # dx W'(-dx) of the cubic spline with h = dx
+        def loop(h, q, steps):
+            fused_sph_nearest(h, q, z, -w, w, steps, 9.81, 0.45, 1.53, 0.66)
+    else:
+        def loop(h, q, steps):
+            fused_hydrostatic_upwind(h, q, z, dx, steps, 9.81, 0.45, 1.53, 0.66)
     steps = steps_for(n, budget)
     best = math.inf
-    fused_hydrostatic_upwind(np.maximum(0.66 - z, 0.0), np.zeros(n), z, dx, 5, 9.81, 0.45, 1.53, 0.66)
+    loop(np.maximum(0.66 - z, 0.0), np.zeros(n), 5)
     for _ in range(repeat):
         h, q = np.maximum(0.66 - z, 0.0), np.zeros(n)
         start = time.perf_counter()
-        fused_hydrostatic_upwind(h, q, z, dx, steps, 9.81, 0.45, 1.53, 0.66)
+        loop(h, q, steps)
         best = min(best, time.perf_counter() - start)
-    return {"benchmark": "fused_reference", "scheme": "hand-fused hydrostatic-upwind", "n": n, "h_ratio": "",
+    return {"benchmark": "fused_reference", "scheme": FUSED_FOR[scheme], "n": n, "h_ratio": "",
             "pairs_per_particle": 1.0, "steps": steps, "ns_per_particle_step": 1e9 * best / (n * steps),
             "wall_setup": 0.0, "memory_mb": 5 * n * 8 / 2**20, "max_rss_mb": _max_rss_mb()}
 
@@ -141,8 +158,8 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
     and the paper table's wall time (warm, and cold if asked)."""
     rows = []
     for n in sizes:
-        rows.append(fused_reference_cost(n, budget))
         for scheme in ("hydrostatic-upwind", "sph-wb"):
+            rows.append(fused_reference_cost(n, budget, scheme=scheme))
             rows.append(step_cost(registry, scheme, n, budget=budget))
     for ratio in neighbour_ratios:
         rows.append(step_cost(registry, "sph-wb", 200, h_ratio=ratio, budget=budget))
@@ -154,9 +171,13 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
         if cold:
             rows.append(table_wall_time(study_path, jobs, cold=True))
     df = pd.DataFrame(rows)
-    fused = df[df.benchmark == "fused_reference"].set_index("n")["ns_per_particle_step"]
-    df["ratio_to_fused"] = [r.ns_per_particle_step / fused[r.n] if r.benchmark == "step_cost" and r.n in fused
-                            and r.h_ratio == "" else "" for r in df.itertuples()]
+    fused = {(r.scheme, r.n): r.ns_per_particle_step for r in df[df.benchmark == "fused_reference"].itertuples()}
+    fv_floor = FUSED_FOR["hydrostatic-upwind"]
+    # Against the same scheme's fused loop, and against the fused FV loop (the cheaper scheme).
+    df["ratio_to_fused"] = [r.ns_per_particle_step / fused[(FUSED_FOR[r.scheme], r.n)]
+                            if r.benchmark == "step_cost" and r.h_ratio == "" else "" for r in df.itertuples()]
+    df["ratio_to_fused_fv"] = [r.ns_per_particle_step / fused[(fv_floor, r.n)]
+                               if r.benchmark == "step_cost" and r.h_ratio == "" else "" for r in df.itertuples()]
     df["commit"] = commit()
     df["machine"] = machine()
     df["numba"] = numba.__version__

@@ -7,9 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
-from swebench._fused import fused_hydrostatic_upwind
+from swebench._fused import fused_hydrostatic_upwind, fused_sph_nearest
 from swebench.config import RunConfig
+from swebench.engine import simulate
 from swebench.run import run
 
 ROOT = Path(__file__).parents[1]
@@ -58,3 +60,41 @@ def test_speed_study_writes_table_and_figures(tmp_path):
         assert errors[1] < errors[0]  # more particles, smaller error
     for ext in ("png", "pdf"):
         assert (tmp_path / "figures" / "wp" / f"work_precision.{ext}").stat().st_size > 1000
+
+
+def test_fused_sph_loop_computes_what_the_engine_computes(registry):
+    n = 200
+    dx = 25.0 / n
+    x = (np.arange(n) + 0.5) * dx
+    z = np.where((x > 8) & (x < 12), 0.2 - 0.05 * (x - 10) ** 2, 0.0)
+    h, q = np.maximum(0.66 - z, 0.0), np.zeros(n)
+    w = 0.5 / dx  # dx W'(-dx), cubic spline with h = dx
+    fused_sph_nearest(h, q, z, -w, w, 2000, 9.81, 0.45, 1.53, 0.66)
+    engine = run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=n, steps=2000), registry)
+    assert np.abs(engine.fields.h - h).max() < 1e-13
+    assert np.abs(engine.fields.q - q).max() < 1e-13
+
+
+@pytest.mark.parametrize("h_ratio", [1.0, 1.5])
+def test_lattice_shortcuts_compute_what_the_general_neighbour_loop_computes(registry, monkeypatch, h_ratio):
+    # NB_WIDTH (unrolled loop) and NEAREST_LATTICE (no pair lookup) against the CSR path.
+    config = RunConfig(scene="goutal-tfs", scheme="sph-wb", n=120, steps=3000, h_ratio=h_ratio)
+    measured = simulate.neighbour_layout
+    seen = []
+    monkeypatch.setattr(simulate, "neighbour_layout", lambda nb: seen.append(measured(nb)) or seen[-1])
+    fast = run(config, registry)
+    assert seen == [{"NB_WIDTH": 2 if h_ratio == 1.0 else 4, "NEAREST_LATTICE": h_ratio == 1.0}]
+    monkeypatch.setattr(simulate, "neighbour_layout", lambda nb: {"NB_WIDTH": 0, "NEAREST_LATTICE": False})
+    general = run(config, registry)
+    assert np.abs(fast.fields.h - general.fields.h).max() < 1e-13
+    assert np.abs(fast.fields.q - general.fields.q).max() < 1e-13
+    assert fast.diagnostics == general.diagnostics
+
+
+def test_jittered_particles_take_the_general_neighbour_loop(registry, monkeypatch):
+    measured = simulate.neighbour_layout
+    seen = []
+    monkeypatch.setattr(simulate, "neighbour_layout", lambda nb: seen.append(measured(nb)) or seen[-1])
+    run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=100, steps=10, layout="jittered", jitter=0.3,
+                  h_ratio=1.5), registry)
+    assert seen == [{"NB_WIDTH": 0, "NEAREST_LATTICE": False}]

@@ -45,8 +45,8 @@ def apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
 
 
 @njit(cache=True)
-def primitives(h, q, z, H, X, Wq, speed, g, dry_tol):
-    """H, X, W = (H, Hu) and the wave speed |u| + sqrt(gH) on W (spec section 1)."""
+def primitives(h, q, z, H, X, Wq, C, g, dry_tol):
+    """H, X, W = (H, Hu) and the wave speed C = |u| + sqrt(gH) on W (spec section 1)."""
     for i in range(h.size):
         hi = h[i]
         u = q[i] / hi if hi > dry_tol else 0.0
@@ -59,4 +59,4 @@ def primitives(h, q, z, H, X, Wq, speed, g, dry_tol):
         H[i] = Hi
         X[i] = Xi
         Wq[i] = Hi * u
-        speed[i] = abs(u) + math.sqrt(g * Hi)
+        C[i] = abs(u) + math.sqrt(g * Hi)

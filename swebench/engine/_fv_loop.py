@@ -15,7 +15,7 @@ MAX_DT_HALVINGS = 30
 
 
 @njit(cache=True)
-def face_fluxes(H, X, Wq, speed, g, FH, FQ, XF, HF):
+def face_fluxes(H, X, Wq, C, g, FH, FQ, XF, HF):
     """Fluxes and upwind (X, H) at every face; returns the largest wave speed."""
     amax = 0.0
     for f in range(FH.size):
@@ -25,14 +25,14 @@ def face_fluxes(H, X, Wq, speed, g, FH, FQ, XF, HF):
         FQ[f] = x_f * f_q
         XF[f] = x_f
         HF[f] = H_f
-        amax = max(amax, speed[f], speed[f + 1])
+        amax = max(amax, C[f], C[f + 1])
     return amax
 
 
 @njit(cache=True)
 def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
            g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
-           H, X, Wq, speed, FH, FQ, XF, HF, h_new, q_new, diag):
+           H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, diag):
     """Explicit Euler steps of the finite-volume scheme until t_end (or failure, or steady state)."""
     n = h.size - 2
     # Resumes where the last call stopped: the driver calls again until the status changes.
@@ -51,8 +51,8 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
         if step >= stop_step:
             break
         apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
-        primitives(h, q, z, H, X, Wq, speed, g, dry_tol)
-        amax = face_fluxes(H, X, Wq, speed, g, FH, FQ, XF, HF)
+        primitives(h, q, z, H, X, Wq, C, g, dry_tol)
+        amax = face_fluxes(H, X, Wq, C, g, FH, FQ, XF, HF)
         dt = cfl * dx / amax if amax > 0.0 else t_end - t
         if t + dt > t_end:
             dt = t_end - t
@@ -60,7 +60,6 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             lam = dt / dx
             bad = -1
             clamped = 0
-            residual = 0.0
             for i in range(1, n + 1):
                 s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
                 hn = h[i] - lam * (FH[i] - FH[i - 1])
@@ -77,7 +76,6 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                     clamped += 1
                 if DRY and hn <= dry_tol:
                     qn = 0.0
-                residual = max(residual, abs(hn - h[i]), abs(qn - q[i]))
                 h_new[i] = hn
                 q_new[i] = qn
             if bad < 0 or status == NOT_FINITE:
@@ -92,6 +90,11 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
         if dt <= 1e-14 * t and t + dt < t_end:
             status = VANISHING_STEP
             break
+        residual = 0.0
+        # The residual is needed by the steady stop, and reported for the last step.
+        if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
+            for i in range(1, n + 1):
+                residual = max(residual, abs(h_new[i] - h[i]), abs(q_new[i] - q[i]))
         for i in range(1, n + 1):
             h[i] = h_new[i]
             q[i] = q_new[i]

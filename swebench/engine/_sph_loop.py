@@ -19,40 +19,37 @@ MAX_DT_HALVINGS = 30
 
 
 @njit(cache=True)
-def pair_pass(pl, pr, wl, wr, vol, is_ghost, H, X, Wq, g, m_h, m_q, m_x, m_z, m_xhz):
-    """Fluxes and pair averages of every pair, stored per pair for the particle pass.
-
-    Returns the rate at which mass enters the real particles through ghost pairs.
-    """
-    inflow = 0.0
+def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
+    """Fluxes and pair averages of every pair, stored per pair for the particle pass;
+    returns the largest wave speed of the particles in pairs."""
+    amax = 0.0
     for p in range(pl.size):
         L = pl[p]
         R = pr[p]
         f_h, f_q = flux(H[L], Wq[L], H[R], Wq[R], g)
         x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
-        z_p = H_p * (1.0 - x_p)
         m_h[p] = x_p * f_h
         m_q[p] = x_p * f_q
         m_x[p] = x_p
-        m_z[p] = z_p
-        m_xhz[p] = x_p * H_p * z_p
-        if is_ghost[L]:
-            inflow -= vol[R] * 2.0 * wr[p] * x_p * f_h
-        elif is_ghost[R]:
-            inflow -= vol[L] * 2.0 * wl[p] * x_p * f_h
-    return inflow
+        m_H[p] = H_p
+        amax = max(amax, C[L], C[R])
+    return amax
 
 
 @njit(cache=True)
-def sph_run(h, q, z, vol, real_lo, real_hi, is_ghost, pl, pr, wl, wr, s1, sabs, dz,
-            nb_ptr, nb_pair, nb_other, nb_w,
+def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
+            nb_ptr, nb_pair, nb_other, nb_w, ghost_pair, ghost_weight,
             ghost, mirror, side, kinds, values, edge,
             g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
-            H, X, Wq, speed, m_h, m_q, m_x, m_z, m_xhz, h_new, q_new, diag):
+            H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, diag):
     """Explicit Euler steps of the hybrid scheme until t_end (or failure, or steady state).
 
-    Particle i's pairs are nb_pair[nb_ptr[i - real_lo]:nb_ptr[i - real_lo + 1]], with the
-    other particle nb_other and the weight nb_w = w_j W'_ij of the pair in sums at i.
+    Particle i's pairs are nb_pair[nb_ptr[r]:nb_ptr[r + 1]], r = i - real_lo, with the other
+    particle nb_other and the weight nb_w = w_j W'_ij of the pair in sums at i; when every
+    particle has NB_WIDTH pairs (a compile-time constant, 0 otherwise) they are the NB_WIDTH
+    entries from r * NB_WIDTH, so that the compiler unrolls the neighbour loop. Mass enters
+    the real particles through the ghost pairs ghost_pair at the rate
+    sum ghost_weight * X_ij F_h,ij (ghost_weight = -2 w W' times the real particle's volume).
     """
     # Resumes where the last call stopped: the driver calls again until the status changes.
     t = diag[D_TIME]
@@ -75,11 +72,11 @@ def sph_run(h, q, z, vol, real_lo, real_hi, is_ghost, pl, pr, wl, wr, s1, sabs, 
         if step >= stop_step:
             break
         apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
-        primitives(h, q, z, H, X, Wq, speed, g, dry_tol)
-        amax = 0.0
-        for i in range(h.size):
-            amax = max(amax, speed[i])
-        inflow = pair_pass(pl, pr, wl, wr, vol, is_ghost, H, X, Wq, g, m_h, m_q, m_x, m_z, m_xhz)
+        primitives(h, q, z, H, X, Wq, C, g, dry_tol)
+        amax = pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
+        inflow = 0.0
+        for k in range(ghost_pair.size):
+            inflow += ghost_weight[k] * m_h[ghost_pair[k]]
         rate = smax * amax
         dt = cfl / rate if rate > 0.0 else t_end - t
         if t + dt > t_end:
@@ -89,7 +86,6 @@ def sph_run(h, q, z, vol, real_lo, real_hi, is_ghost, pl, pr, wl, wr, s1, sabs, 
             clamped = 0
             outside = 0
             excursion = 0.0
-            residual = 0.0
             for i in range(real_lo, real_hi):
                 x_t = X[i]
                 mass = 0.0
@@ -98,27 +94,42 @@ def sph_run(h, q, z, vol, real_lo, real_hi, is_ghost, pl, pr, wl, wr, s1, sabs, 
                 md = 0.0
                 ma = 0.0
                 mb = 0.0
+                # X-bar is checked against the range of the pair averages X_ij and X~_i first
+                # (values at hand); the neighbours' X_j are read only when it falls outside.
                 xlo = x_t
                 xhi = x_t
-                for k in range(nb_ptr[i - real_lo], nb_ptr[i - real_lo + 1]):
-                    p = nb_pair[k]
+                if NB_WIDTH > 0:
+                    k0 = (i - real_lo) * NB_WIDTH
+                    k1 = k0 + NB_WIDTH
+                else:
+                    k0 = nb_ptr[i - real_lo]
+                    k1 = nb_ptr[i - real_lo + 1]
+                for k in range(k0, k1):
+                    p = i - real_lo + k - k0 if NEAREST_LATTICE else nb_pair[k]
                     w = nb_w[k]
                     x_p = m_x[p]
+                    z_p = m_H[p] * (1.0 - x_p)
                     mass += w * m_h[p]
                     mom += w * m_q[p]
                     mn += w * x_p * x_p
                     md += w * (x_p - x_t)
-                    ma += w * m_xhz[p]
-                    mb += w * m_z[p]
-                    x_j = X[nb_other[k]]
-                    xlo = min(xlo, x_j)
-                    xhi = max(xhi, x_j)
+                    ma += w * x_p * m_H[p] * z_p
+                    mb += w * z_p
+                    xlo = min(xlo, x_p)
+                    xhi = max(xhi, x_p)
                 if HX_VARIABLES:
                     xbar = xbar_average(mn, md, s1[i], sabs[i], x_t)
-                    gap = max(xlo - xbar, xbar - xhi)
-                    if gap > 1e-12:
-                        outside += 1
-                        excursion = max(excursion, gap)
+                    if xbar < xlo - 1e-12 or xbar > xhi + 1e-12:
+                        xlo = x_t
+                        xhi = x_t
+                        for k in range(k0, k1):
+                            x_j = X[nb_other[k]]
+                            xlo = min(xlo, x_j)
+                            xhi = max(xhi, x_j)
+                        gap = max(xlo - xbar, xbar - xhi)
+                        if gap > 1e-12:
+                            outside += 1
+                            excursion = max(excursion, gap)
                 else:
                     xbar = x_t
                 s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
@@ -136,7 +147,6 @@ def sph_run(h, q, z, vol, real_lo, real_hi, is_ghost, pl, pr, wl, wr, s1, sabs, 
                     clamped += 1
                 if DRY and hn <= dry_tol:
                     qn = 0.0
-                residual = max(residual, abs(hn - h[i]), abs(qn - q[i]))
                 h_new[i] = hn
                 q_new[i] = qn
             if bad < 0 or status == NOT_FINITE:
@@ -151,6 +161,11 @@ def sph_run(h, q, z, vol, real_lo, real_hi, is_ghost, pl, pr, wl, wr, s1, sabs, 
         if dt <= 1e-14 * t and t + dt < t_end:
             status = VANISHING_STEP
             break
+        residual = 0.0
+        # The residual is needed by the steady stop, and reported for the last step.
+        if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
+            for i in range(real_lo, real_hi):
+                residual = max(residual, abs(h_new[i] - h[i]), abs(q_new[i] - q[i]))
         for i in range(real_lo, real_hi):
             h[i] = h_new[i]
             q[i] = q_new[i]

@@ -152,6 +152,22 @@ def pair_moments(n_total: int, pairs: Pairs, z: np.ndarray) -> tuple[np.ndarray,
     return s1, sabs, dz
 
 
+def ghost_pairs(pairs: Pairs, ghosted: GhostedSet) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs with a ghost, and the weight of each in the mass rate into the real set.
+
+    Mass enters real particle i through its ghost pair at the rate -2 V_i w_j W'_ij X_ij F_h,ij
+    (the pair's term of dh_i/dt times the volume).
+    """
+    ghost = ghosted.is_ghost
+    left_ghost = ghost[pairs.left]
+    right_ghost = ghost[pairs.right]
+    vol = ghosted.volume
+    index = np.nonzero(left_ghost | right_ghost)[0]
+    weight = np.where(left_ghost[index], -2.0 * vol[pairs.right[index]] * pairs.w_right[index],
+                      -2.0 * vol[pairs.left[index]] * pairs.w_left[index])
+    return index.astype(np.int64), weight
+
+
 @dataclass
 class Neighbours:
     """Each real particle's pairs (CSR): for real particle r, entries ptr[r]:ptr[r + 1]."""

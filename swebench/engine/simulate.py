@@ -19,7 +19,7 @@ from ..metrics import errors_against_exact
 from ..result import Fields, RunResult
 from ..scene import Scene
 from . import codegen
-from .particles import boundary_codes, build_pairs, lattice, neighbours, pair_moments, with_ghosts
+from .particles import boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, with_ghosts
 
 STATUS_REASONS = {
     1: "",
@@ -74,8 +74,10 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     pairs = build_pairs(ghosted, dkernel, radius)
     s1, sabs, dz = pair_moments(x.size, pairs, z)
     nb = neighbours(pairs, ghosted.real)
+    ghost_pair, ghost_weight = ghost_pairs(pairs, ghosted)
     kinds, values = boundary_codes(scene)
     flags = _flags(scene, source_entry)
+    flags.update(neighbour_layout(nb))
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
@@ -83,11 +85,11 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
                            {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj},
                            flags, compiled=config.compiled)
     m, n_pairs = x.size, pairs.left.size
-    scratch = [np.zeros(m) for _ in range(4)] + [np.zeros(n_pairs) for _ in range(5)] + [np.zeros(m), np.zeros(m)]
+    scratch = [np.zeros(m) for _ in range(4)] + [np.zeros(n_pairs) for _ in range(4)] + [np.zeros(m), np.zeros(m)]
     diag = np.zeros(N_DIAG)
     lo, hi = ghosted.real.start, ghosted.real.stop
-    head = [h, q, z, ghosted.volume, lo, hi, ghosted.is_ghost, pairs.left, pairs.right, pairs.w_left,
-            pairs.w_right, s1, sabs, dz, nb.ptr, nb.pair, nb.other, nb.weight, ghosted.ghost, ghosted.mirror,
+    head = [h, q, z, lo, hi, pairs.left, pairs.right, s1, sabs, dz, nb.ptr, nb.pair, nb.other, nb.weight,
+            ghost_pair, ghost_weight, ghosted.ghost, ghosted.mirror,
             ghosted.side, kinds, values, ghosted.edge, scene.g, config.cfl]
     args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0, *scratch, diag]
     _compile(module.sph_run, args, diag)
@@ -142,6 +144,20 @@ def simulate_cells(config, scene: Scene, registry) -> RunResult:
     fields = Fields(xr.copy(), h[1:-1].copy(), q[1:-1].copy(), z0.copy(), np.full(n, dx))
     cost = _cost(t0, t1, t2, t3, diag, n, (n + 1) / n, args)
     return _result(config, scene, fields, diag, cost, 1, h0, np.full(n, dx))
+
+
+def neighbour_layout(nb) -> dict:
+    """Compile-time facts of the neighbour lists that let the loop skip work.
+
+    NB_WIDTH: the number of pairs of every particle when it is the same for all (any
+    lattice), so that the neighbour loop unrolls; 0 otherwise. NEAREST_LATTICE: real
+    particle r's pairs are r and r + 1 (nearest neighbours on a lattice), so the pair index
+    needs no lookup. Both are read from the lists, never assumed from the configuration.
+    """
+    counts = np.diff(nb.ptr)
+    width = int(counts[0]) if counts.size and np.all(counts == counts[0]) else 0
+    nearest = width == 2 and np.array_equal(nb.pair, np.arange(counts.size).repeat(2) + np.tile([0, 1], counts.size))
+    return {"NB_WIDTH": width, "NEAREST_LATTICE": bool(nearest)}
 
 
 def _stop(config) -> tuple[float, int, int]:
