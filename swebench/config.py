@@ -40,6 +40,7 @@ class RunConfig:
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000
+    max_dt_halvings: int | None = None
     steady_tol: float | None = None
     steps: int | None = None
     save_fields: bool = False
@@ -90,6 +91,9 @@ class RunConfig:
             bad("steps", "a positive integer (run exactly this many steps, ignoring t_end)")
         if not isinstance(self.max_steps, int) or self.max_steps <= 0:
             bad("max_steps", "a positive integer")
+        if self.max_dt_halvings is not None and (not isinstance(self.max_dt_halvings, int)
+                                                 or isinstance(self.max_dt_halvings, bool) or self.max_dt_halvings < 0):
+            bad("max_dt_halvings", "a non-negative integer (fail once the time step was halved more often)")
         for key in ("scene", "scheme", *PLUGIN_KEYS):
             value = getattr(self, key)
             if value is not None and not isinstance(value, str):

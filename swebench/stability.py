@@ -9,13 +9,22 @@ A *combination* is a run configuration without ``cfl`` (a study run, see
   lower end (unstable there: NaN, "no stable CFL in the range"), then :data:`BISECTION_STEPS`
   = 7 halvings, so the value is the largest CFL *known* stable and the true threshold lies
   within (2.0 - 0.05) / 2**7 = 0.0152 above it. Stability is assumed monotone in the CFL.
-- A run is **stable** (:func:`is_stable`) when all of these hold:
+- A run is **stable** when all of these hold (:func:`is_stable` checks the first five):
   status ``"ok"`` (the scheme did not stop: no NaN, no negative depth it could not avoid,
   no vanishing time step); no time-step halving (the engine halves dt rather than accept a
-  negative depth, which would otherwise hide an unstable CFL); final h and q finite; min h >= 0; and no blow-up:
-  max|q| <= :data:`BLOWUP_FACTOR` (10) x q_scale and max h <= 10 x max h_0, where
+  negative depth, which would otherwise hide an unstable CFL; bisection runs use
+  ``max_dt_halvings = 0`` and stop at the first one); final h and q finite; min h >= 0; no
+  blow-up: max|q| <= :data:`BLOWUP_FACTOR` (10) x q_scale and max h <= 10 x max h_0, where
   q_scale = max(max|q_0|, max|q_exact(t_end)| (scenes with an exact solution),
-  max h_0 * sqrt(g max h_0)) (the last term keeps the scale non-zero on a lake at rest).
+  max h_0 * sqrt(g max h_0)) (the last term keeps the scale non-zero on a lake at rest);
+  and **no amplification** (:func:`amplification`): the same run from an initial state
+  perturbed by :data:`PERTURBATION` (1e-8, relative on wet depths, times q_scale on wet
+  discharges, fixed seed) ends at most :data:`AMPLIFICATION_TOL` (10) times farther from the
+  unperturbed run than it started, in the L1 norm of (h / max h_0, q / q_scale). Without
+  this test a lake at rest at CFL 1.1 passes the blow-up test with a spurious current of
+  0.24 m^2/s (its perturbations grow by 6e6; they decay at CFL <= 1). Bisection runs also
+  get a step budget (:func:`step_budget`): a run whose wave speeds grow a hundredfold is
+  stopped as unstable instead of crawling to t_end.
 - At CFL :data:`REFERENCE_CFL` = 0.45 (the talk's): ``nonneg_at_045`` (min h >= 0 and the run
   ok), ``min_h_045``, ``tv_increase`` = (TV(h_final) - TV(h_0)) / TV(h_0), TV(h) =
   sum |h_{i+1} - h_i| over the final particles/cells in x order and h_0 at the n uniform
@@ -23,16 +32,19 @@ A *combination* is a run configuration without ``cfl`` (a study run, see
   the Riemann scenes of :data:`RIEMANN_SCENES` when ``tv_increase`` > :data:`TV_TOL`
   (1e-2, 1 % of the initial variation), false on them otherwise, empty elsewhere;
   ``spurious_q`` = max|q| on the
-  lake-at-rest scenes of :data:`LAKE_SCENES` (exact: 0), empty elsewhere.
+  lake-at-rest scenes of :data:`LAKE_SCENES` (exact: 0), empty elsewhere;
+  ``amplification_045`` = the perturbation's amplification (< 1: it decays).
 
-Measured TV increases (n = 50 and 100, CFL 0.45): the first-order HLL, Roe and Suliciu fluxes give
-+0.2 ... +1 % on the dam break (a small dip of the middle state behind the shock, left by the
-initial discontinuity), Rusanov none (TV decreases by 0.03 ... 0.5 % as the end states
-erode); SPH particles jittered by 30 % give +1200 ... +1900 % (cubic spline, h = dx) and
-+120 ... +270 % (Wendland, h = 2 dx). Every non-jittered combination of
-``studies/stability.toml`` is stable up to CFL 1.0;
-jittered particles with the cubic spline at h = dx stop on the dam break at n = 50, and
-with the Wendland kernel at h = dx at n = 100 ("time step vanished"), at every CFL.
+Measured on ``studies/stability.toml`` (n = 100): perturbations decay at CFL 0.45 in every
+combination (amplification 1e-8 ... 0.7) except on the strong dam break (1.4 ... 2.7, the
+perturbed front moves); the largest stable CFL of first-order upwinding with nearest
+neighbours is 0.99 on the immersed lake (the linear limit 1) and 1.42 on the emerged lake,
+whose dry crest enters the time step with the wave speed sqrt(g Z_crest) of W = (H, Hu),
+sqrt(2) larger than the wet one (1.42 / sqrt 2 = 1.00). The TV increase at CFL 0.45 is
++0.3 ... +1 % on the dam break for HLL, Suliciu and Roe, negative for Rusanov, and
++360 ... +1860 % on particles jittered by 10 ... 30 % with the cubic spline at h = dx
+(+17 ... +270 % with the Wendland kernel at h = 2 dx). Jittered particles with the cubic
+spline at h = dx stop on the dam break at n = 50 at every CFL ("time step vanished").
 
 :func:`stability_map` gives one row per combination, :func:`stability_figure` the heat map,
 :func:`cmd_stability` and :func:`configure_parser` the ``swebench stability STUDY`` command.
@@ -48,6 +60,7 @@ import sys
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
@@ -59,12 +72,16 @@ CFL_HI = 2.0
 BISECTION_STEPS = 7
 REFERENCE_CFL = 0.45
 BLOWUP_FACTOR = 10.0
+STEP_BUDGET_FACTOR = 100.0
+PERTURBATION = 1e-8
+AMPLIFICATION_TOL = 10.0
+PERTURBATION_SEED = 20261214
 TV_TOL = 1e-2
 RIEMANN_SCENES = ("dam-break", "dam-break-strong", "ritter")
 LAKE_SCENES = ("lake-immersed", "lake-emerged", "lake-wavy")
 COLUMNS = ("scene", "combination", "scheme", "flux", "kernel", "h_ratio", "layout", "jitter", "n",
            "max_stable_cfl", "nonneg_at_045", "min_h_045", "tv_increase", "oscillations", "spurious_q",
-           "runs", "reason_045")
+           "amplification_045", "runs", "reason_045")
 # Keys besides scheme, flux, kernel and h/dx that name a combination.
 _OTHER_KEYS = ("layout", "jitter", "source", "pair_average", "xbar_average")
 
@@ -115,6 +132,20 @@ def q_scale(scene, n: int, t_end: float) -> float:
     return scale
 
 
+def step_budget(scene, n: int, t_end: float, cfl: float) -> int:
+    """max_steps of a bisection run: STEP_BUDGET_FACTOR times the steps a run would take at
+    the initial wave speed max(|u_0| + sqrt(g (h_0 + Z))) on spacing L / n. A run that needs
+    more has let its wave speeds grow a hundredfold: it is unstable, and stopping it there
+    keeps the map from crawling to t_end with vanishing steps."""
+    a, b = scene.domain
+    x = a + (np.arange(n) + 0.5) * (b - a) / n
+    h, q, z = scene.initial_state(x)
+    wet = h > 0
+    u = np.where(wet, np.asarray(q, float) / np.where(wet, h, 1.0), 0.0)
+    speed = float(np.max(np.abs(u) + np.sqrt(scene.g * (h + z))))
+    return int(STEP_BUDGET_FACTOR * t_end * speed * n / ((b - a) * cfl)) + 1000
+
+
 def is_stable(result, scene, n: int) -> bool:
     """The criterion of the module docstring: ok, finite, h >= 0, no blow-up."""
     if not result.ok or result.fields is None:
@@ -149,6 +180,42 @@ def tv_increase(result, scene, n: int) -> float:
     return (total_variation(result.fields.x, result.fields.h) - tv0) / norm
 
 
+def _perturbed_initial(initial, eps: float, q_ref: float, x):
+    """The scene's initial (h, q) with a relative noise eps on the wet depths and eps * q_ref
+    on the wet discharges (dry points stay dry; the noise is fixed by PERTURBATION_SEED)."""
+    h, q = initial(x)
+    h = np.asarray(h, float) * np.ones(np.size(x))
+    q = np.asarray(q, float) * np.ones_like(h)
+    noise = np.random.default_rng(PERTURBATION_SEED).uniform(-1.0, 1.0, (2, h.size))
+    wet = h > 0
+    return h * (1.0 + eps * noise[0]), q + eps * q_ref * noise[1] * wet
+
+
+def perturbed_scene(scene, n: int, t_end: float, eps: float = PERTURBATION):
+    """``scene`` with its initial state perturbed as in :func:`_perturbed_initial`."""
+    return replace(scene, initial=partial(_perturbed_initial, scene.initial, eps, q_scale(scene, n, t_end)))
+
+
+def _weighted_l1(fields, dh, dq, s_h, s_q) -> float:
+    return float(np.sum(fields.volume * (np.abs(dh) / s_h + np.abs(dq) / s_q)))
+
+
+def amplification(result, perturbed_result, scene, n: int, t_end: float) -> float:
+    """How much the run amplifies a small perturbation of its initial state: the weighted L1
+    distance (h / max h_0, q / q_scale) between the perturbed and the unperturbed run at the
+    end, over the same distance at t = 0. inf if the perturbed run failed."""
+    if result.fields is None or not result.ok:
+        return math.nan
+    if perturbed_result.fields is None or not perturbed_result.ok:
+        return math.inf
+    f, p = result.fields, perturbed_result.fields
+    h0, q0, _ = scene.initial_state(f.x)
+    s_h, s_q = float(np.max(h0)) or 1.0, q_scale(scene, n, t_end)
+    hp, qp, _ = perturbed_scene(scene, n, t_end).initial_state(f.x)
+    start = _weighted_l1(f, hp - h0, qp - q0, s_h, s_q)
+    return _weighted_l1(f, p.h - f.h, p.q - f.q, s_h, s_q) / start if start > 0 else math.nan
+
+
 # -- one combination -------------------------------------------------------------------------
 
 def _as_config(combination):
@@ -167,16 +234,24 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
 
     if run_fn is None:
         from .run import run as run_fn
-    config = replace(_as_config(combination), save_fields=False)
+    # A halved time step already means unstable: stop there instead of crawling on.
+    config = replace(_as_config(combination), save_fields=False, max_dt_halvings=0)
     scene = registry.get("scene", config.scene).obj
     resolved = config.resolve(registry, "stability combination")
     cache: dict[float, object] = {}
+
+    t_ref = resolved.t_end or scene.t_end
+
+    def limited(cfl: float):
+        if config.steps is not None:
+            return replace(config, cfl=cfl)
+        return replace(config, cfl=cfl, max_steps=min(config.max_steps, step_budget(scene, config.n, t_ref, cfl)))
 
     def run_at(cfl: float):
         cfl = round(float(cfl), 12)
         if cfl not in cache:
             try:
-                cache[cfl] = run_fn(replace(config, cfl=cfl), registry)
+                cache[cfl] = run_fn(limited(cfl), registry)
             except Exception as exc:  # a crash is a failure of this CFL, not of the map
                 from .result import RunResult
 
@@ -184,11 +259,30 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
                                        reason=f"error: {type(exc).__name__}: {exc}")
         return cache[cfl]
 
+    perturbed_cache: dict[float, float] = {}
+
+    def amplification_at(cfl: float) -> float:
+        cfl = round(float(cfl), 12)
+        if cfl not in perturbed_cache:
+            run_config = limited(cfl).resolve(registry, "stability combination")
+            try:
+                shaken = perturbed_scene(scene, config.n, t_ref)
+                other = registry.get("scheme", resolved.scheme).obj.simulate(run_config, shaken, registry)
+            except Exception as exc:  # a crash is a failure of this CFL, not of the map
+                from .result import RunResult
+
+                other = RunResult(config=resolved.as_dict(), status="failed", reason=f"error: {exc}")
+            perturbed_cache[cfl] = amplification(run_at(cfl), other, scene, config.n, t_ref)
+        return perturbed_cache[cfl]
+
     def stable(cfl: float) -> bool:
-        return is_stable(run_at(cfl), scene, config.n)
+        return is_stable(run_at(cfl), scene, config.n) and amplification_at(cfl) <= AMPLIFICATION_TOL
 
     max_cfl = bisect_threshold(stable)
     ref = run_at(REFERENCE_CFL)
+    if not ref.ok and ref.reason.startswith("time step halved"):
+        # The CFL 0.45 columns describe the whole run, halvings allowed.
+        ref = run_fn(replace(limited(REFERENCE_CFL), max_dt_halvings=None), registry)
     ok_ref = ref.ok and ref.fields is not None
     min_h = float(np.min(ref.fields.h)) if ok_ref else math.nan
     tv = tv_increase(ref, scene, config.n)
@@ -207,7 +301,9 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
         "layout": resolved.layout or "", "jitter": resolved.jitter if resolved.jitter is not None else math.nan,
         "n": config.n, "max_stable_cfl": max_cfl,
         "nonneg_at_045": bool(ok_ref and min_h >= 0), "min_h_045": min_h, "tv_increase": tv,
-        "oscillations": oscillations, "spurious_q": spurious, "runs": len(cache),
+        "oscillations": oscillations, "spurious_q": spurious,
+        "amplification_045": amplification_at(REFERENCE_CFL) if ok_ref else math.nan,
+        "runs": len(cache) + len(perturbed_cache),
         "reason_045": "" if ref.ok else ref.reason,
     }
 
@@ -310,7 +406,7 @@ def stability_figure(df: pd.DataFrame, path_stem, title: str | None = None) -> l
 
 FORMATS = ("markdown", "csv")
 _PRINTED = ("scene", "combination", "n", "max_stable_cfl", "nonneg_at_045", "min_h_045", "tv_increase",
-            "oscillations", "spurious_q", "reason_045")
+            "oscillations", "spurious_q", "amplification_045", "reason_045")
 
 
 def _cfl_text(value) -> str:

@@ -23,14 +23,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .config import RunConfig  # noqa: E402
-from .run import run  # noqa: E402
+from .config import RunConfig
+from .run import run
 
 DEFAULT_OUT = Path("figures/talk")
 N = 200
@@ -47,6 +43,17 @@ G = 9.81
 
 
 # -- helpers ---------------------------------------------------------------------------------
+
+def _subplots(*args, **kwargs):
+    # pyplot is imported only when a figure is drawn: the CLI builds its parser from this
+    # module, and importing pyplot would cost every command 0.4 s.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kwargs)
+
 
 def _save(fig, out_dir: Path, name: str) -> list[Path]:
     from .figures import save_figure
@@ -81,7 +88,7 @@ def _bump_runs(registry):
 def figure_free_surface(registry, out_dir, runs=None) -> list[Path]:
     """h + Z and Z on TF, TFS, SF (N = 200), both schemes, with the exact free surface."""
     runs = runs or _bump_runs(registry)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.8), constrained_layout=True)
+    fig, axes = _subplots(1, 3, figsize=(14, 4.8), constrained_layout=True)
     for ax, (scene_name, case) in zip(axes, BUMP_CASES):
         scene = registry.get("scene", scene_name).obj
         xf = np.linspace(*scene.domain, 1001)
@@ -108,7 +115,7 @@ def figure_free_surface(registry, out_dir, runs=None) -> list[Path]:
 def figure_discharge(registry, out_dir, runs=None) -> list[Path]:
     """q(x) on TF, TFS, SF against the exact constant discharge, both schemes."""
     runs = runs or _bump_runs(registry)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.8), constrained_layout=True)
+    fig, axes = _subplots(1, 3, figsize=(14, 4.8), constrained_layout=True)
     for ax, (scene_name, case) in zip(axes, BUMP_CASES):
         scene = registry.get("scene", scene_name).obj
         xf = np.linspace(*scene.domain, 201)
@@ -145,7 +152,7 @@ def figure_lake_at_rest(registry, out_dir, steps=LAKE_STEPS) -> list[Path]:
     """Lake at rest (immersed and emerged bump) after ``steps`` steps: free-surface deviation
     h + Z - H and discharge q, well-balanced against pointwise sources, both schemes."""
     scenes = (("lake-immersed", "immersed bump, H = 0.5 m"), ("lake-emerged", "emerged bump, H = 0.1 m"))
-    fig, axes = plt.subplots(2, 2, figsize=(13, 9), constrained_layout=True, sharex=True)
+    fig, axes = _subplots(2, 2, figsize=(13, 9), constrained_layout=True, sharex=True)
     colors = {("sph-wb", 0): "C0", ("sph-wb", 1): "C1", ("hydrostatic-upwind", 0): "C2",
               ("hydrostatic-upwind", 1): "C3"}
     styles = {0: "-", 1: "--"}
@@ -177,7 +184,7 @@ def figure_spurious_velocity(registry, out_dir, t_end=SPURIOUS_T) -> list[Path]:
     against well-balanced sources (1D analogue of the talk's non-well-balancedness figure)."""
     scene_name = "lake-immersed"
     scene = registry.get("scene", scene_name).obj
-    fig, (ax, axz) = plt.subplots(2, 1, figsize=(9, 6), constrained_layout=True, sharex=True,
+    fig, (ax, axz) = _subplots(2, 1, figsize=(9, 6), constrained_layout=True, sharex=True,
                                   gridspec_kw={"height_ratios": [3, 1]})
     colors = {"sph-wb": ("C0", "C1"), "hydrostatic-upwind": ("C2", "C3")}
     for scheme in SCHEMES:
@@ -290,7 +297,7 @@ def figure_sph_operators(registry, out_dir, n=100, h_ratio=1.5, jitter=0.3, seed
     """Raw, weak and renormalised SPH derivatives (cubic spline, h = 1.5 dx) on uniform and
     jittered particles: of f = 1 (should be 0) and of the smoothed dam break f = g h²/2."""
     kernel = registry.get("kernel", "cubic-spline").obj
-    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), constrained_layout=True)
+    fig, axes = _subplots(2, 3, figsize=(15, 7.5), constrained_layout=True)
     for row, (layout, jit) in enumerate((("uniform", 0.0), ("jittered", jitter))):
         x, w = particles(n, jitter=jit, seed=seed)
         h = h_ratio / n

@@ -1,4 +1,5 @@
-"""The README's plugin example is a working plugin that passes the conformance battery."""
+"""The README's plugin example is a working plugin that passes the conformance battery, and
+every figure it shows is in the repository and drawn by docs/make_figures.py."""
 
 import re
 from pathlib import Path
@@ -18,3 +19,18 @@ def test_readme_flux_example_passes_the_battery(tmp_path):
     name = re.search(r'add_flux\("([^"]+)"', example).group(1)
     report = check(registry, "flux", name)
     assert report.ok, report.format()
+
+
+def test_readme_figures_are_committed_and_have_a_maker():
+    import importlib.util
+
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", README.read_text())
+    assert len(images) >= 5
+    spec = importlib.util.spec_from_file_location("make_figures", README.parent / "docs" / "make_figures.py")
+    maker = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(maker)
+    drawn = {Path(p).name for _, paths in maker.JOBS.values() for p in paths}
+    for image in images:
+        path = README.parent / image
+        assert path.is_file() and path.stat().st_size < 200_000, image
+        assert path.name in drawn, f"{image} is not drawn by docs/make_figures.py"

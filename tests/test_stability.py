@@ -120,3 +120,45 @@ def test_command(tmp_path, capsys):
     df = pd.read_csv(StringIO(out))
     assert len(df) == 2 and (df["max_stable_cfl"] >= 0.45).all()
     assert np.isfinite(df["tv_increase"]).all()
+
+
+def test_growth_of_a_small_perturbation_is_instability(registry):
+    # Measured at n = 50 (FV, HLL, lake at rest, t = 100 s): a 1e-8 perturbation decays by
+    # 0.019 at CFL 0.45 and 0.26 at 1.0, and grows by 6e6 at 1.1, where the run itself still
+    # passes the blow-up criterion (spurious q = 0.24 m^2/s, within 10 x q_scale).
+    scene = registry.get("scene", "lake-immersed").obj
+
+    def amplification_at(cfl):
+        config = RunConfig(scene="lake-immersed", n=50, flux="hll", cfl=cfl, **FV).resolve(registry, "test")
+        base = run(config, registry)
+        shaken = stability.perturbed_scene(scene, 50, config.t_end)
+        other = registry.get("scheme", config.scheme).obj.simulate(config, shaken, registry)
+        return base, stability.amplification(base, other, scene, 50, config.t_end)
+
+    _, at_045 = amplification_at(0.45)
+    _, at_1 = amplification_at(1.0)
+    base, at_11 = amplification_at(1.1)
+    assert at_045 < 0.1 and at_1 < 1.0
+    assert stability.is_stable(base, scene, 50) and at_11 > 1e3 * stability.AMPLIFICATION_TOL
+    row = stability.stability_of(dict(scene="lake-immersed", n=50, flux="hll", **FV), registry)
+    assert 1.0 - PRECISION <= row["max_stable_cfl"] < 1.1  # the linear limit of first-order upwinding: 1
+    assert row["amplification_045"] == pytest.approx(at_045)
+
+
+def test_perturbation_keeps_dry_points_dry(registry):
+    scene = registry.get("scene", "lake-emerged").obj
+    x = np.linspace(0.1, 24.9, 200)
+    h, q, _ = scene.initial_state(x)
+    hp, qp, _ = stability.perturbed_scene(scene, 200, 100.0).initial_state(x)
+    dry = h == 0
+    assert dry.any() and np.all(hp[dry] == 0) and np.all(qp[dry] == 0)
+    assert 0 < np.abs(hp - h)[~dry].max() <= stability.PERTURBATION * h.max()
+
+
+def test_a_halved_time_step_fails_the_run_when_asked(registry):
+    # Measured: FV HLL on the dam break at CFL 1.5 halves dt 4 times (n = 100).
+    config = RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, **FV)
+    assert run(config, registry).ok and run(config, registry).diagnostics["dt_reductions"] > 0
+    stopped = run(RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, max_dt_halvings=0, **FV), registry)
+    assert not stopped.ok and stopped.reason.startswith("time step halved")
+    assert stopped.diagnostics["dt_reductions"] == 1 and stopped.t_reached < 0.05

@@ -31,7 +31,7 @@ def face_fluxes(H, X, Wq, C, g, FH, FQ, XF, HF):
 
 @njit(cache=True)
 def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
-           g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
+           g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol, max_dt_halvings,
            H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, diag):
     """Explicit Euler steps of the finite-volume scheme until t_end (or failure, or steady state)."""
     n = h.size - 2
@@ -86,6 +86,9 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             if status == RUNNING:
                 status = NEGATIVE_DEPTH
             diag[D_FAIL_INDEX] = bad
+            break
+        if 0 <= max_dt_halvings < diag[D_DT_REDUCTIONS]:
+            status = TOO_MANY_HALVINGS
             break
         if dt <= 1e-14 * t and t + dt < t_end:
             status = VANISHING_STEP

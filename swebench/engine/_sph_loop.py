@@ -40,7 +40,7 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
 def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             nb_ptr, nb_pair, nb_other, nb_w, ghost_pair, ghost_weight,
             ghost, mirror, side, kinds, values, edge,
-            g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
+            g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol, max_dt_halvings,
             H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, diag):
     """Explicit Euler steps of the hybrid scheme until t_end (or failure, or steady state).
 
@@ -157,6 +157,9 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             if status == RUNNING:
                 status = NEGATIVE_DEPTH
             diag[D_FAIL_INDEX] = bad
+            break
+        if 0 <= max_dt_halvings < diag[D_DT_REDUCTIONS]:
+            status = TOO_MANY_HALVINGS
             break
         if dt <= 1e-14 * t and t + dt < t_end:
             status = VANISHING_STEP

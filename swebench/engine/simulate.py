@@ -27,6 +27,7 @@ STATUS_REASONS = {
     3: "negative depth that no time-step reduction could avoid",
     4: "maximum number of steps reached",
     5: "time step vanished",
+    6: "time step halved more often than max_dt_halvings allows",
 }
 N_DIAG = 12
 LOG = logging.getLogger("swebench.run")
@@ -91,7 +92,8 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     head = [h, q, z, lo, hi, pairs.left, pairs.right, s1, sabs, dz, nb.ptr, nb.pair, nb.other, nb.weight,
             ghost_pair, ghost_weight, ghosted.ghost, ghosted.mirror,
             ghosted.side, kinds, values, ghosted.edge, scene.g, config.cfl]
-    args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0, *scratch, diag]
+    args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0,
+                   _halvings(config), *scratch, diag]
     _compile(module.sph_run, args, diag)
     t2 = time.perf_counter()
     _drive(module.sph_run, args, len(head) + 2, diag, pairs.left.size + m, config.t_end, config.n)
@@ -135,7 +137,8 @@ def simulate_cells(config, scene: Scene, registry) -> RunResult:
     diag = np.zeros(N_DIAG)
     head = [h, q, z, dx, np.array([0, n + 1], dtype=np.int64), mirror, np.array([0, 1], dtype=np.int64), kinds,
             values, np.array([1, n], dtype=np.int64), scene.g, config.cfl]
-    args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0, *scratch, diag]
+    args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0,
+                   _halvings(config), *scratch, diag]
     _compile(module.fv_run, args, diag)
     t2 = time.perf_counter()
     _drive(module.fv_run, args, len(head) + 2, diag, 2 * n, config.t_end, n)
@@ -158,6 +161,10 @@ def neighbour_layout(nb) -> dict:
     width = int(counts[0]) if counts.size and np.all(counts == counts[0]) else 0
     nearest = width == 2 and np.array_equal(nb.pair, np.arange(counts.size).repeat(2) + np.tile([0, 1], counts.size))
     return {"NB_WIDTH": width, "NEAREST_LATTICE": bool(nearest)}
+
+
+def _halvings(config) -> int:
+    return -1 if config.max_dt_halvings is None else config.max_dt_halvings
 
 
 def _stop(config) -> tuple[float, int, int]:
