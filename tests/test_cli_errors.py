@@ -76,7 +76,9 @@ def test_wrong_type_for_n(tmp_path):
 @pytest.mark.parametrize("key, value, allowed", [("n", "0", "positive integer"),
                                                  ("n", "-5", "positive integer"),
                                                  ("cfl", "0.0", "(0, 2]"),
-                                                 ("cfl", "-0.5", "(0, 2]")])
+                                                 ("cfl", "-0.5", "(0, 2]"),
+                                                 ("max_dt_halvings", "-1", "non-negative integer"),
+                                                 ("max_steps", "0", "positive integer")])
 def test_numbers_out_of_range(tmp_path, key, value, allowed):
     sweep = GOOD_SWEEP.replace("n = 20", f"{key} = {value}" if key == "n" else f"n = 20\n{key} = {value}")
     proc = run_study_text(tmp_path, 'name = "x"\n' + sweep)
