@@ -17,7 +17,7 @@ LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
                "xbar_average": "average", "source": "source"}
 # Keys that only make sense on particles.
-PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter")
+PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,7 @@ class RunConfig:
     source: str | None = None
     layout: str | None = None
     jitter: float | None = None
+    renormalise: bool | None = None
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000
@@ -84,6 +85,8 @@ class RunConfig:
             bad("layout", f"one of {', '.join(LAYOUTS)}")
         if self.steady_tol is not None and (not _is_number(self.steady_tol) or self.steady_tol <= 0):
             bad("steady_tol", "a positive number (stop when max|dU|/dt falls below it)")
+        if self.renormalise is not None and not isinstance(self.renormalise, bool):
+            bad("renormalise", "true or false (divide each particle's kernel weights by B_i)")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             bad("seed", "an integer")
         if self.steps is not None and (not isinstance(self.steps, int) or isinstance(self.steps, bool)
@@ -109,6 +112,10 @@ class RunConfig:
             if given:
                 raise ConfigError(f"{where}: {given[0]} is set, but scheme {self.scheme!r} works on cells, "
                                   f"not particles; remove {', '.join(given)} or choose a particle scheme")
+        for key in PLUGIN_KEYS:
+            if getattr(self, key) is not None and key not in scheme.defaults:
+                raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key} "
+                                  f"(it takes: {', '.join(sorted(k for k in scheme.defaults if k in PLUGIN_KEYS))})")
         for key, default in scheme.defaults.items():
             if getattr(self, key) is None:
                 values[key] = default
@@ -121,8 +128,9 @@ class RunConfig:
                 continue
             entry = registry.get(kind, name, f"{where}: {key}")
             _check_role(entry, key, scheme, where)
-        hx_variables = (resolved.source is None
-                        or registry.get("source", resolved.source).properties["variables"] == "HX")
+        # Without a source plugin the scheme works on (h, hu) (the hydrostatic reconstruction).
+        hx_variables = (resolved.source is not None
+                        and registry.get("source", resolved.source).properties["variables"] == "HX")
         _check_initial_state(scene, resolved.n, hx_variables, where)
         return resolved
 

@@ -46,7 +46,8 @@ JUMP_SCENES = ("goutal-tfs",)
 TIDY_COLUMNS = ("case", "scheme", "combination", "flux", "kernel", "h_ratio", "variable", "norm", "n",
                 "error", "eoc", "status")
 # Plugin choices besides scheme, flux, kernel and h/dx that name a combination when they vary.
-_OTHER_KEYS = ("pair_average", "xbar_average", "source", "layout", "jitter", "cfl", "steady_tol")
+_OFF_VALUES = ("uniform", "0", "0.0", "False")
+_OTHER_KEYS = ("pair_average", "xbar_average", "source", "layout", "jitter", "renormalise", "cfl", "steady_tol")
 UNITS = {("h", "l1"): "m$^2$", ("h", "l2dx"): "m$^{3/2}$", ("h", "linf"): "m",
          ("q", "l1"): "m$^3$/s", ("q", "l2dx"): "m$^{5/2}$/s", ("q", "linf"): "m$^2$/s"}
 NORM_LABELS = {"l1": "L^1", "l2dx": "L^2", "linf": "L^\\infty"}
@@ -141,7 +142,9 @@ def combination_of(row: dict, other_keys=()) -> str:
         if _present(row.get("h_ratio")):
             parts.append(f"h/dx={_short(float(row['h_ratio']))}")
     for key in other_keys:
-        if _present(row.get(key)):
+        # The "off" value of an option (uniform layout, no jitter, no renormalisation) is
+        # left out, so that runs without the option keep their short names.
+        if _present(row.get(key)) and str(row[key]) not in _OFF_VALUES:
             parts.append(f"{key}={_short(row[key])}")
     return " ".join(parts)
 

@@ -139,6 +139,32 @@ def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     return Pairs(left.astype(np.int64), right.astype(np.int64), vol[right] * dw, -vol[left] * dw)
 
 
+def renormalised(pairs: Pairs, ghosted: GhostedSet) -> Pairs:
+    """The pairs with each real particle's weights divided by B_i = sum_j w_j (x_j - x_i) W'_ij.
+
+    Sums at i then differentiate linear functions exactly (spec section 2), on any particle
+    set; pairs stop being antisymmetric where B varies, so mass and momentum are no longer
+    conserved there. The well-balancing X-bar and the source see the same weights as the
+    flux sum, so the lake at rest is kept. Ghosts keep their weights (their sums are unused).
+    """
+    x = ghosted.x
+    gap = x[pairs.right] - x[pairs.left]
+    b = np.zeros(x.size)
+    np.add.at(b, pairs.left, pairs.w_left * gap)
+    np.add.at(b, pairs.right, -pairs.w_right * gap)
+    real = np.zeros(x.size, dtype=bool)
+    real[ghosted.real] = True
+    # B_i is a positive sum (W'_ij has the sign of x_j - x_i); near 0 only without neighbours.
+    scale = np.abs(pairs.w_left).max() * np.abs(gap).max() if gap.size else 1.0
+    low = real & (b <= 1e-12 * scale)
+    if low.any():
+        i = int(np.nonzero(low)[0][0])
+        raise ConfigError(f"renormalise: B_i = {b[i]:.3g} at the particle x = {x[i]:.6g} (it has too few "
+                          "neighbours in the kernel support); increase h_ratio")
+    factor = np.where(real, b, 1.0)
+    return Pairs(pairs.left, pairs.right, pairs.w_left / factor[pairs.left], pairs.w_right / factor[pairs.right])
+
+
 def pair_moments(n_total: int, pairs: Pairs, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The fixed sums of the hybrid scheme: S_i = Σ w_j W'_ij, Σ w_j |W'_ij|, Σ w_j (Z_j - Z_i) W'_ij."""
     s1 = np.zeros(n_total)

@@ -19,7 +19,8 @@ from ..metrics import errors_against_exact
 from ..result import Fields, RunResult
 from ..scene import Scene
 from . import codegen
-from .particles import boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, with_ghosts
+from .particles import (boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, renormalised,
+                        with_ghosts)
 
 STATUS_REASONS = {
     1: "",
@@ -73,6 +74,8 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
 
     dkernel = _kernel_derivative(kernel, h_len, scene.dimension, config.compiled)
     pairs = build_pairs(ghosted, dkernel, radius)
+    if config.renormalise:
+        pairs = renormalised(pairs, ghosted)
     s1, sabs, dz = pair_moments(x.size, pairs, z)
     nb = neighbours(pairs, ghosted.real)
     ghost_pair, ghost_weight = ghost_pairs(pairs, ghosted)
@@ -108,10 +111,19 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     return result
 
 
-def simulate_cells(config, scene: Scene, registry) -> RunResult:
-    """The finite-volume scheme on n cells with one ghost cell per side (spec section 5)."""
+def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False) -> RunResult:
+    """A finite-volume scheme on n cells with one ghost cell per side: hydrostatic upwind
+    (spec section 5) or, with ``reconstruction``, the hydrostatic reconstruction of Audusse
+    et al. (2004) on (h, hu) with the run's flux (spec section 6)."""
     t0 = time.perf_counter()
-    flux, pair, source_entry = _plugins(config, registry)
+    if reconstruction:
+        plugins = {"flux": registry.get("flux", config.flux).obj}
+        flags = {"HX_VARIABLES": False, "DRY": bool(scene.dry)}
+    else:
+        flux, pair, source_entry = _plugins(config, registry)
+        plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
+        flags = _flags(scene, source_entry)
+    flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     a, b = scene.domain
     n = config.n
     dx = (b - a) / n
@@ -127,12 +139,10 @@ def simulate_cells(config, scene: Scene, registry) -> RunResult:
     h = np.concatenate(([0.0], h0, [0.0]))
     q = np.concatenate(([0.0], q0, [0.0]))
     kinds, values = boundary_codes(scene)
-    flags = _flags(scene, source_entry)
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
-    module = codegen.build(("_common.py", "_fv_loop.py"), {"flux": flux, "pair_average": pair, "source": source_entry.obj},
-                           flags, compiled=config.compiled)
+    module = codegen.build(("_common.py", "_fv_loop.py"), plugins, flags, compiled=config.compiled)
     scratch = [np.zeros(n + 2) for _ in range(4)] + [np.zeros(n + 1) for _ in range(4)] + [np.zeros(n + 2), np.zeros(n + 2)]
     diag = np.zeros(N_DIAG)
     head = [h, q, z, dx, np.array([0, n + 1], dtype=np.int64), mirror, np.array([0, 1], dtype=np.int64), kinds,
