@@ -4,7 +4,7 @@
     python docs/make_figures.py talk       # only the talk's figures (seconds)
 
 Each figure is drawn by the documented command (full-size PNG and PDF under figures/, the
-runs under results/), then copied here as a palette PNG of at most 64 colours.
+runs under results/), then copied here as a palette PNG of at most 64 colours (scaled down when large).
 """
 
 import subprocess
@@ -29,9 +29,14 @@ JOBS = {
 }
 
 
-def shrink(source: Path, target: Path, colours: int = 64) -> None:
+def shrink(source: Path, target: Path, colours: int = 64, budget: int = 260_000) -> None:
+    """A palette copy of ``source``, scaled down by steps of 0.8 while above ``budget`` bytes."""
     image = Image.open(source).convert("RGB")
-    image.quantize(colors=colours, method=Image.Quantize.MEDIANCUT).save(target, optimize=True)
+    while True:
+        image.quantize(colors=colours, method=Image.Quantize.MEDIANCUT).save(target, optimize=True)
+        if target.stat().st_size <= budget or image.width < 800:
+            return
+        image = image.resize((round(0.8 * image.width), round(0.8 * image.height)), Image.Resampling.LANCZOS)
 
 
 def main(names) -> int:

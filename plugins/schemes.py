@@ -1,4 +1,7 @@
-"""The two schemes the talk compares: hybrid SPH-FV on particles and hydrostatic upwind FV on cells."""
+"""The two schemes the talk compares (hybrid SPH-FV on particles, hydrostatic upwind FV on
+cells) and the hydrostatic reconstruction, a further well-balanced FV baseline (spec section 6)."""
+
+from functools import partial
 
 import swebench
 from swebench.engine.scheme import Scheme
@@ -10,7 +13,8 @@ SPH_WB = Scheme(
     discretisation="particles",
     simulate=simulate_particles,
     defaults={"flux": "hll", "kernel": "cubic-spline", "h_ratio": 1.0, "pair_average": "upwind",
-              "xbar_average": "well-balancing", "source": "conservative-sph", "layout": "uniform", "jitter": 0.0},
+              "xbar_average": "well-balancing", "source": "conservative-sph", "layout": "uniform", "jitter": 0.0,
+              "renormalise": False},
 )
 
 HYDROSTATIC_UPWIND = Scheme(
@@ -22,6 +26,15 @@ HYDROSTATIC_UPWIND = Scheme(
 )
 
 
+HYDROSTATIC_RECONSTRUCTION = Scheme(
+    name="hydrostatic-reconstruction",
+    summary="hydrostatic reconstruction of Audusse et al. on cells, on (h, hu) (any flux)",
+    discretisation="cells",
+    simulate=partial(simulate_cells, reconstruction=True),
+    defaults={"flux": "hll"},
+)
+
+
 @swebench.hookimpl
 def swebench_register(registry):
     registry.add_scheme(SPH_WB, reference=("the talk 'A conservative well-balanced hybrid SPH scheme for the "
@@ -29,3 +42,7 @@ def swebench_register(registry):
                         positive_with="positive flux and upwind pair average", order=1)
     registry.add_scheme(HYDROSTATIC_UPWIND, reference=("Berthon & Foucher (2012) J. Comput. Phys. 231(15) "
                                                        "4993-5015"), positive_with="positive flux", order=1)
+    registry.add_scheme(HYDROSTATIC_RECONSTRUCTION,
+                        reference=("Audusse, Bouchut, Bristeau, Klein & Perthame (2004) SIAM J. Sci. Comput. "
+                                   "25(6) 2050-2065"), positive_with="positive flux", order=1,
+                        well_balanced=True)

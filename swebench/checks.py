@@ -568,6 +568,13 @@ def flux_battery(entry, registry) -> Iterator[Item]:
             yield Item(f"lake-at-rest[{lake}, {source.name}]", True, _bind(
                 lake_at_rest, registry, scene=lake, scheme=scheme, flux=entry.name, source=source.name),
                 engine=True)
+    # Schemes whose source is built in (no source plugin) and declared well-balanced.
+    for scheme in registry.entries("scheme"):
+        if "source" in scheme.properties["defaults"] or not scheme.properties.get("well_balanced"):
+            continue
+        for lake in LAKES:
+            yield Item(f"lake-at-rest[{lake}, {scheme.name}]", True, _bind(
+                lake_at_rest, registry, scene=lake, scheme=scheme.name, flux=entry.name), engine=True)
     for scheme in REFERENCE_SCHEMES.values():
         yield Item(f"stoker[dam-break, {scheme}]", True,
                    _bind(scheme_dam_break, registry, scheme=scheme, flux=entry.name), engine=True)

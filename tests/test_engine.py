@@ -14,6 +14,8 @@ CASES = [
     dict(scene="goutal-sf", scheme="hydrostatic-upwind"),
     dict(scene="goutal-tf", scheme="hydrostatic-upwind", source="berthon-foucher-faces", flux="hlle"),
     dict(scene="dam-break", scheme="hydrostatic-upwind", source="pointwise-fv", flux="roe"),
+    dict(scene="goutal-tfs", scheme="hydrostatic-reconstruction", flux="suliciu"),
+    dict(scene="ritter", scheme="hydrostatic-reconstruction"),
 ]
 
 

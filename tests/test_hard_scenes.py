@@ -180,7 +180,7 @@ def test_leveque_perturbation():
 # Roe (not declared positive) happens to pass too: with Z > 0 where it is dry, the fluxes
 # only ever see W = (H, Hu) with H >= delta > 0.
 @pytest.mark.parametrize("scene", HARD)
-@pytest.mark.parametrize("scheme", ["sph-wb", "hydrostatic-upwind"])
+@pytest.mark.parametrize("scheme", ["sph-wb", "hydrostatic-upwind", "hydrostatic-reconstruction"])
 @pytest.mark.parametrize("flux", POSITIVE_FLUXES)
 def test_positive_fluxes_keep_depths_nonnegative(scene, scheme, flux):
     particles = dict(kernel="cubic-spline", h_ratio=1.0) if scheme == "sph-wb" else {}

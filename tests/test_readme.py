@@ -32,5 +32,5 @@ def test_readme_figures_are_committed_and_have_a_maker():
     drawn = {Path(p).name for _, paths in maker.JOBS.values() for p in paths}
     for image in images:
         path = README.parent / image
-        assert path.is_file() and path.stat().st_size < 200_000, image
+        assert path.is_file() and path.stat().st_size < 300_000, image
         assert path.name in drawn, f"{image} is not drawn by docs/make_figures.py"

@@ -1,5 +1,8 @@
-# Template of the finite-volume time loop on cells (spec section 5); see codegen.py.
+# Template of the finite-volume time loop on cells (spec sections 5 and 6); see codegen.py.
 # Cells 1..n are real, 0 and n+1 are ghosts; face f lies between cells f and f+1.
+# HYDROSTATIC_RECONSTRUCTION (compile-time): Audusse et al. (2004) on U = (h, hu) instead of
+# the hydrostatic upwind scheme; the flux is then the only plugin (pair_average and source
+# are unbound and their branches are compiled out).
 
 D_STEPS = 0
 D_TIME = 1
@@ -15,16 +18,31 @@ MAX_DT_HALVINGS = 30
 
 
 @njit(cache=True)
-def face_fluxes(H, X, Wq, C, g, FH, FQ, XF, HF):
-    """Fluxes and upwind (X, H) at every face; returns the largest wave speed."""
+def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF):
+    """Fluxes at every face, and the face values the source needs: upwind (X, H) for the
+    hydrostatic upwind scheme, the squared reconstructed depths (h_{f-}^2, h_{f+}^2) for the
+    hydrostatic reconstruction. Returns the largest wave speed."""
     amax = 0.0
     for f in range(FH.size):
-        f_h, f_q = flux(H[f], Wq[f], H[f + 1], Wq[f + 1], g)
-        x_f, H_f = pair_average(f_h, X[f], H[f], X[f + 1], H[f + 1])
-        FH[f] = x_f * f_h
-        FQ[f] = x_f * f_q
-        XF[f] = x_f
-        HF[f] = H_f
+        if HYDROSTATIC_RECONSTRUCTION:
+            # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004).
+            z_star = max(z[f], z[f + 1])
+            h_l = max(0.0, H[f] + z[f] - z_star)
+            h_r = max(0.0, H[f + 1] + z[f + 1] - z_star)
+            u_l = Wq[f] / H[f] if H[f] > dry_tol else 0.0
+            u_r = Wq[f + 1] / H[f + 1] if H[f + 1] > dry_tol else 0.0
+            f_h, f_q = flux(h_l, h_l * u_l, h_r, h_r * u_r, g)
+            FH[f] = f_h
+            FQ[f] = f_q
+            XF[f] = h_l * h_l
+            HF[f] = h_r * h_r
+        else:
+            f_h, f_q = flux(H[f], Wq[f], H[f + 1], Wq[f + 1], g)
+            x_f, H_f = pair_average(f_h, X[f], H[f], X[f + 1], H[f + 1])
+            FH[f] = x_f * f_h
+            FQ[f] = x_f * f_q
+            XF[f] = x_f
+            HF[f] = H_f
         amax = max(amax, C[f], C[f + 1])
     return amax
 
@@ -52,7 +70,7 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             break
         apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
         primitives(h, q, z, H, X, Wq, C, g, dry_tol)
-        amax = face_fluxes(H, X, Wq, C, g, FH, FQ, XF, HF)
+        amax = face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF)
         dt = cfl * dx / amax if amax > 0.0 else t_end - t
         if t + dt > t_end:
             dt = t_end - t
@@ -61,7 +79,11 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             bad = -1
             clamped = 0
             for i in range(1, n + 1):
-                s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
+                if HYDROSTATIC_RECONSTRUCTION:
+                    # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
+                    s = 0.5 * g * (XF[i] - HF[i - 1])
+                else:
+                    s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
                 hn = h[i] - lam * (FH[i] - FH[i - 1])
                 qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
                 if not (math.isfinite(hn) and math.isfinite(qn)):
