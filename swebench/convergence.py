@@ -417,6 +417,9 @@ def convergence_figure(tidy: pd.DataFrame, path_stem, norm: str = "l1", title: s
 # -- the command -----------------------------------------------------------------------------
 
 FORMATS = ("markdown", "csv", "latex")
+# Stored rows of this command carry the jump-region errors of run_with_regions, so they live
+# apart from the plain runs of `swebench run` / `table` on the same study.
+STORE_FOLDER = "converge-runs"
 
 
 def configure_parser(p) -> None:
@@ -431,6 +434,10 @@ def configure_parser(p) -> None:
                    help="parallel runs (default: the number of cores)")
     p.add_argument("--plot", metavar="PATH",
                    help="also draw log-log error plots: PATH-l1.png/.pdf, PATH-l2dx..., PATH-linf...")
+    p.add_argument("--results", default="results",
+                   help=f"results folder (default results/): runs are stored in <results>/<study>/{STORE_FOLDER}/<key>/")
+    p.add_argument("--force", action="store_true", help="rerun runs whose results are already stored")
+    p.add_argument("--no-store", action="store_true", help="neither read nor write stored runs")
     p.set_defaults(func=cmd_converge)
 
 
@@ -443,8 +450,14 @@ def cmd_converge(args) -> int:
     study = load_study(args.study)
     plugins = [*study.plugins, *getattr(args, "plugin", [])]
     registry = load_registry(plugins=plugins)
+    store = None
+    if not getattr(args, "no_store", True):
+        from .store import ResultStore
+
+        store = ResultStore(Path(args.results) / study.name / STORE_FOLDER)
     df = run_study(study, registry, run_fn=run_with_regions, jobs=getattr(args, "jobs", 1),
-                   progress=getattr(args, "progress", True), plugins=plugins)
+                   progress=getattr(args, "progress", True), plugins=plugins, store=store,
+                   force=getattr(args, "force", False))
     tidy = convergence_table(df)
     fmt = getattr(args, "format", "markdown")
     if fmt == "csv":

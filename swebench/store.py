@@ -13,6 +13,7 @@ import json
 import math
 import os
 import sys
+import functools
 from functools import lru_cache
 from pathlib import Path
 
@@ -39,6 +40,8 @@ def code_digest() -> str:
 
 
 def _module_digest(obj) -> str:
+    while isinstance(obj, functools.partial):  # a scheme's simulate may be a partial
+        obj = obj.func
     module = sys.modules.get(getattr(obj, "__module__", "") or "")
     path = getattr(module, "__file__", None)
     if not path or not os.path.exists(path):

@@ -248,3 +248,24 @@ def test_first_order_on_the_bumps_fine_levels(tmp_path, scheme):
             for norm in cv.NORMS:
                 rates = block(tidy, case, scheme, variable, norm)["eoc"].iloc[-2:]
                 assert ((rates >= 0.8) & (rates <= 1.2)).all(), (case, variable, norm, list(rates))
+
+
+def test_command_stores_runs_and_skips_them_next_time(tmp_path, capsys, monkeypatch):
+    path = write_study(tmp_path, sweeps(["goutal-tfs"], [50, 100]))
+    parser = argparse.ArgumentParser()
+    cv.configure_parser(parser)
+    args = parser.parse_args([str(path), "--format", "csv", "-j", "1", "--results", str(tmp_path / "res")])
+    assert cv.cmd_converge(args) == 0
+    first = capsys.readouterr().out
+    stored = list((tmp_path / "res").glob(f"*/{cv.STORE_FOLDER}/*/result.json"))
+    assert len(stored) == 4
+    assert "TFS-jump" in first  # the stored rows keep the jump-region errors
+
+    calls = []
+    real = cv.run_with_regions
+    monkeypatch.setattr(cv, "run_with_regions", lambda config, registry: calls.append(config) or real(config, registry))
+    assert cv.cmd_converge(args) == 0
+    assert capsys.readouterr().out == first and calls == []
+    args.force = True
+    assert cv.cmd_converge(args) == 0
+    assert capsys.readouterr().out == first and len(calls) == 4
