@@ -144,7 +144,8 @@ class Registry:
         """Register an average of the hybrid scheme.
 
         role ``"pair"``: ``func(f_h, x_l, H_l, x_r, H_r) -> (X_ij, H_ij)``, the pair averages
-        at an interface whose mass flux is f_h. role ``"xbar"``: ``func(n_i, d_i, s_i, scale_i,
+        at an interface whose mass flux is f_h, each between its two sides' values (checked by
+        ``swebench check``; the X-bar range diagnostic relies on it). role ``"xbar"``: ``func(n_i, d_i, s_i, scale_i,
         x_tilde_i) -> xbar_i``, the point average X-bar of the source term, from the moments
         N_i, D_i of spec section 4, s_i = sum_j w_j W'_ij and scale_i = sum_j w_j |W'_ij|.
         """
@@ -159,7 +160,7 @@ class Registry:
         """Register a topography source discretisation.
 
         discretisation ``"particles"``: ``func(a_i, b_i, s_i, dz_i, xbar_i, H_i, x_i, h_i, g)``
-        from the pair moments of the hybrid scheme (see :mod:`swebench.engine.sph`).
+        from the pair moments of the hybrid scheme (see ``swebench/engine/_sph_loop.py``).
         discretisation ``"cells"``: ``func(x_m, H_m, x_p, H_p, x_i, H_i, h_i, z_m, z_p, g)``
         from the upwind interface values at i-1/2 (m) and i+1/2 (p) and the neighbour
         topographies. ``variables`` is ``"HX"`` (fluxes on W = (H, Hu), X weights) or

@@ -304,3 +304,11 @@ def test_an_installed_package_registers_checks_and_runs(installed_package, tmp_p
                           cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "2 passed" in proc.stdout
+
+
+def test_pair_average_range_catches_an_average_outside_its_pair():
+    from swebench.checks import pair_average_range
+
+    assert pair_average_range(lambda f_h, x_l, H_l, x_r, H_r: (x_l if f_h > 0 else x_r, H_l if f_h > 0 else H_r)).ok
+    extrapolating = pair_average_range(lambda f_h, x_l, H_l, x_r, H_r: (1.5 * x_l - 0.5 * x_r, H_l))
+    assert not extrapolating.ok and "X = (" in extrapolating.detail
