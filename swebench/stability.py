@@ -324,11 +324,38 @@ def _in_worker(config):
     return stability_of(config, _worker_registry)
 
 
-def stability_map(study_or_path, registry, jobs: int = 1, plugins=None) -> pd.DataFrame:
+def _row_key(config, registry) -> str:
+    """What a stored row depends on: the combination (as a run key) and this module's source
+    (the stability criterion)."""
+    import hashlib
+
+    from .store import describe, run_key
+
+    resolved = config.resolve(registry, "stability combination")
+    criterion = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:8]
+    return f"{run_key(describe(resolved, registry))}-{criterion}"
+
+
+def _failed_row(config, exc) -> dict:
+    row = dict.fromkeys(COLUMNS, "")
+    row.update(scene=config.scene, combination=str(config.scheme), scheme=config.scheme, n=config.n,
+               max_stable_cfl=math.nan, runs=0, reason_045=f"error: {type(exc).__name__}: {exc}")
+    return row
+
+
+def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: Path | None = None,
+                  force: bool = False) -> pd.DataFrame:
     """One row per combination of the study (a :class:`swebench.study.Study` or a study file),
     in study order, columns :data:`COLUMNS`. The runs' ``cfl`` is ignored. With ``jobs > 1``
     the combinations go to worker processes that rebuild the registry from ``plugins``
-    (default: the study's plugin list)."""
+    (default: the study's plugin list).
+
+    With a ``store`` folder every row is written there (``<key>.json``) as soon as its
+    combination is done, and a stored row is not computed again unless ``force``; a
+    combination that crashes gets a row with the error and the map goes on."""
+    import json
+    from concurrent.futures import as_completed
+
     from .study import Study, load_study
 
     study = study_or_path if isinstance(study_or_path, Study) else load_study(study_or_path)
@@ -336,13 +363,42 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None) -> pd.Da
     configs = list(dict.fromkeys(replace(c, cfl=REFERENCE_CFL, save_fields=False) for c in study.runs))
     for config, where in zip(configs, study.where or [str(study.path)] * len(configs)):
         config.resolve(registry, where)  # bad names fail before any run
-    if jobs > 1 and len(configs) > 1:
+    rows: list[dict | None] = [None] * len(configs)
+    paths = []
+    if store is not None:
+        store = Path(store)
+        store.mkdir(parents=True, exist_ok=True)
+        paths = [store / f"{_row_key(c, registry)}.json" for c in configs]
+        if not force:
+            for i, path in enumerate(paths):
+                if path.is_file():
+                    rows[i] = json.loads(path.read_text())
+
+    def finish(i: int, row: dict) -> None:
+        rows[i] = row
+        if store is not None and not str(row.get("reason_045", "")).startswith("error:"):
+            tmp = paths[i].with_suffix(".tmp")
+            tmp.write_text(json.dumps(row))
+            tmp.replace(paths[i])
+
+    todo = [i for i, row in enumerate(rows) if row is None]
+    if jobs > 1 and len(todo) > 1:
         specs = list(study.plugins if plugins is None else plugins)
-        with ProcessPoolExecutor(max_workers=min(jobs, len(configs)), initializer=_init_worker,
+        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=_init_worker,
                                  initargs=(specs,)) as pool:
-            rows = list(pool.map(_in_worker, configs))
+            futures = {pool.submit(_in_worker, configs[i]): i for i in todo}
+            for future in as_completed(futures):
+                i = futures[future]
+                try:
+                    finish(i, future.result())
+                except Exception as exc:  # a crashed worker: this row only
+                    finish(i, _failed_row(configs[i], exc))
     else:
-        rows = [stability_of(c, registry) for c in configs]
+        for i in todo:
+            try:
+                finish(i, stability_of(configs[i], registry))
+            except Exception as exc:
+                finish(i, _failed_row(configs[i], exc))
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
@@ -435,6 +491,10 @@ def configure_parser(p) -> None:
     p.add_argument("-j", "--jobs", type=_positive_int, default=os.cpu_count() or 1,
                    help="combinations bisected in parallel (default: the number of cores)")
     p.add_argument("--plot", metavar="PATH", help="also draw the heat map: PATH.png and PATH.pdf")
+    p.add_argument("--results", default="results",
+                   help="results folder (default results/): rows are stored in <results>/<study>/stability/")
+    p.add_argument("--force", action="store_true", help="recompute combinations whose rows are already stored")
+    p.add_argument("--no-store", action="store_true", help="neither read nor write stored rows")
     p.set_defaults(func=cmd_stability)
 
 
@@ -449,7 +509,9 @@ def cmd_stability(args) -> int:
         print(f"{args.study}: cfl is set but ignored (the bisection chooses it)", file=sys.stderr)
     plugins = [*study.plugins, *getattr(args, "plugin", [])]
     registry = load_registry(plugins=plugins)
-    df = stability_map(study, registry, jobs=getattr(args, "jobs", 1), plugins=plugins)
+    store = None if getattr(args, "no_store", True) else Path(args.results) / study.name / "stability"
+    df = stability_map(study, registry, jobs=getattr(args, "jobs", 1), plugins=plugins, store=store,
+                       force=getattr(args, "force", False))
     if getattr(args, "format", "markdown") == "csv":
         print(df.to_csv(index=False), end="")
     else:

@@ -109,7 +109,8 @@ def test_command(tmp_path, capsys):
                      'flux = ["hll", "roe"]\nscene = "dam-break"\n')
     parser = argparse.ArgumentParser()
     stability.configure_parser(parser)
-    args = parser.parse_args([str(study), "-j", "1", "--format", "csv", "--plot", str(tmp_path / "map")])
+    args = parser.parse_args([str(study), "-j", "1", "--format", "csv", "--plot", str(tmp_path / "map"),
+                              "--results", str(tmp_path / "results")])
     args.plugin = []
     assert args.func(args) == 0
     out, err = capsys.readouterr()
@@ -162,3 +163,20 @@ def test_a_halved_time_step_fails_the_run_when_asked(registry):
     stopped = run(RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, max_dt_halvings=0, **FV), registry)
     assert not stopped.ok and stopped.reason.startswith("time step halved")
     assert stopped.diagnostics["dt_reductions"] == 1 and stopped.t_reached < 0.05
+
+
+def test_rows_are_stored_and_not_computed_again(registry, tmp_path, monkeypatch):
+    study = _small_study()
+    first = stability.stability_map(study, registry, store=tmp_path / "rows")
+    assert len(list((tmp_path / "rows").glob("*.json"))) == 5
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("a stored row was computed again")
+
+    monkeypatch.setattr(stability, "stability_of", refuse)
+    again = stability.stability_map(study, registry, store=tmp_path / "rows")
+    pd.testing.assert_frame_equal(first, again)
+    # --force recomputes; a combination that crashes gets a row with the error, the others too.
+    forced = stability.stability_map(study, registry, store=tmp_path / "rows", force=True)
+    assert len(forced) == 5 and forced["reason_045"].str.startswith("error: AssertionError").all()
+    assert forced["max_stable_cfl"].isna().all()
