@@ -40,7 +40,8 @@ combination (amplification 1e-8 ... 0.7) except on the strong dam break (1.4 ...
 perturbed front moves); the largest stable CFL of first-order upwinding with nearest
 neighbours is 0.99 on the immersed lake (the linear limit 1) and 1.42 on the emerged lake,
 whose dry crest enters the time step with the wave speed sqrt(g Z_crest) of W = (H, Hu),
-sqrt(2) larger than the wet one (1.42 / sqrt 2 = 1.00). The TV increase at CFL 0.45 is
+sqrt(2) larger than the wet one (1.42 / sqrt 2 = 1.00); the hydrostatic reconstruction,
+whose wave speeds are on (h, hu), gives 1.01 there. The TV increase at CFL 0.45 is
 +0.3 ... +1 % on the dam break for HLL, Suliciu and Roe, negative for Rusanov, and
 +360 ... +1860 % on particles jittered by 10 ... 30 % with the cubic spline at h = dx
 (+17 ... +270 % with the Wendland kernel at h = 2 dx). Jittered particles with the cubic
