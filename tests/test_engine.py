@@ -65,3 +65,13 @@ def test_long_runs_report_status_lines_between_chunks(registry, monkeypatch, cap
     whole = run(RunConfig(scene="goutal-sf", scheme="sph-wb", n=100, steps=200), registry)
     assert chunked.cost["steps"] == whole.cost["steps"] == 200
     assert np.array_equal(chunked.fields.q, whole.fields.q)  # chunks change nothing
+
+
+def test_every_run_records_what_it_cost(registry):
+    result = run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=100, steps=50), registry)
+    cost = result.cost
+    assert cost["steps"] == 50 and cost["wall_loop"] > 0 and cost["ns_per_particle_step"] > 0
+    assert cost["wall_total"] >= cost["wall_setup"] + cost["wall_compile"] + cost["wall_loop"] - 1e-9
+    # 100 particles + ghosts: a few kB of loop arrays, inside a process of at least tens of MB.
+    assert 0 < cost["memory_mb"] < 1 < cost["max_rss_mb"]
+    assert set(cost) <= set(result.record())

@@ -231,14 +231,25 @@ def _kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
 
 
 def _cost(t0, t1, t2, t3, diag, n, pairs_per_particle, loop_args) -> dict:
-    """Wall times (setup, compilation or cache load, time loop), cost per particle-step, and
-    the memory the loop works on (every array it is given)."""
+    """Wall times (setup, compilation or cache load, time loop), cost per particle-step, the
+    memory the loop works on (every array it is given) and the process's peak memory."""
     steps = int(diag[0])
     loop = t3 - t2
     memory = sum(a.nbytes for a in loop_args if isinstance(a, np.ndarray))
     return {"steps": steps, "wall_setup": t1 - t0, "wall_compile": t2 - t1, "wall_loop": loop,
             "wall_total": t3 - t0, "ns_per_particle_step": 1e9 * loop / (n * steps) if steps else math.nan,
-            "pairs_per_particle": pairs_per_particle, "memory_mb": memory / 2**20}
+            "pairs_per_particle": pairs_per_particle, "memory_mb": memory / 2**20,
+            "max_rss_mb": _max_rss_mb()}
+
+
+def _max_rss_mb() -> float:
+    """The process's peak resident memory so far (MB): an upper bound of this run's peak (a
+    worker process also holds the runs before it)."""
+    try:
+        import resource
+    except ImportError:  # not on POSIX
+        return math.nan
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def _result(config, scene, fields, diag, cost, offset, h0, volume) -> RunResult:
