@@ -82,6 +82,8 @@ def _bump(n: int):
 
 #: Which hand-fused loop each built-in scheme (with its defaults) is measured against.
 FUSED_FOR = {"hydrostatic-upwind": "hand-fused hydrostatic-upwind", "sph-wb": "hand-fused sph-wb nearest"}
+#: Built-in schemes timed without a fused loop of their own.
+OTHER_SCHEMES = ("hydrostatic-reconstruction",)
 
 
 def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3, scheme: str = "hydrostatic-upwind") -> dict:
@@ -161,6 +163,8 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
         for scheme in ("hydrostatic-upwind", "sph-wb"):
             rows.append(fused_reference_cost(n, budget, scheme=scheme))
             rows.append(step_cost(registry, scheme, n, budget=budget))
+        for scheme in OTHER_SCHEMES:  # no hand-fused loop of their own: ratio to the fused FV loop only
+            rows.append(step_cost(registry, scheme, n, budget=budget))
     for ratio in neighbour_ratios:
         rows.append(step_cost(registry, "sph-wb", 200, h_ratio=ratio, budget=budget))
     if pyclaw:
@@ -175,7 +179,8 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
     fv_floor = FUSED_FOR["hydrostatic-upwind"]
     # Against the same scheme's fused loop, and against the fused FV loop (the cheaper scheme).
     df["ratio_to_fused"] = [r.ns_per_particle_step / fused[(FUSED_FOR[r.scheme], r.n)]
-                            if r.benchmark == "step_cost" and r.h_ratio == "" else "" for r in df.itertuples()]
+                            if r.benchmark == "step_cost" and r.h_ratio == "" and r.scheme in FUSED_FOR else ""
+                            for r in df.itertuples()]
     df["ratio_to_fused_fv"] = [r.ns_per_particle_step / fused[(fv_floor, r.n)]
                                if r.benchmark == "step_cost" and r.h_ratio == "" else "" for r in df.itertuples()]
     df["commit"] = commit()

@@ -37,7 +37,10 @@ def test_bench_prints_comparable_csv():
     df = pd.read_csv(io.StringIO(out.stdout))
     assert set(df.benchmark) == {"fused_reference", "step_cost", "table_warm"}
     costs = df[df.benchmark == "step_cost"]
-    assert set(costs.scheme) == {"hydrostatic-upwind", "sph-wb"}
+    assert set(costs.scheme) == {"hydrostatic-upwind", "sph-wb", "hydrostatic-reconstruction"}
+    plain = costs[costs.h_ratio.isna()]
+    assert (plain.ratio_to_fused_fv.astype(float) > 0).all()
+    assert plain.set_index("scheme").ratio_to_fused.isna()["hydrostatic-reconstruction"]
     assert (costs.ns_per_particle_step.astype(float) > 0).all()
     # h/dx = 1, 1.5, 2, 3 reach 1, 2, 3, 5 neighbours on each side
     ratios = costs[costs.h_ratio.notna()].sort_values("h_ratio")
