@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import os
 import platform
-import resource
 import subprocess
 import sys
 import time
@@ -21,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from .config import RunConfig
+from .engine.simulate import max_rss_mb
 from .run import run
 
 SCENE = "goutal-tf"  # a transient over the bump: every branch of the loop is exercised
@@ -69,7 +69,7 @@ def step_cost(registry, scheme: str, n: int, h_ratio: float | None = None, budge
     return {"benchmark": "step_cost", "scheme": scheme, "n": n, "h_ratio": h_ratio or "",
             "pairs_per_particle": round(cost["pairs_per_particle"], 3), "steps": cost["steps"],
             "ns_per_particle_step": cost["ns_per_particle_step"], "wall_setup": cost["wall_setup"],
-            "memory_mb": cost["memory_mb"], "max_rss_mb": _max_rss_mb()}
+            "memory_mb": cost["memory_mb"], "max_rss_mb": cost["max_rss_mb"]}
 
 
 def _bump(n: int):
@@ -111,7 +111,7 @@ def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3, scheme: s
         best = min(best, time.perf_counter() - start)
     return {"benchmark": "fused_reference", "scheme": FUSED_FOR[scheme], "n": n, "h_ratio": "",
             "pairs_per_particle": 1.0, "steps": steps, "ns_per_particle_step": 1e9 * best / (n * steps),
-            "wall_setup": 0.0, "memory_mb": 5 * n * 8 / 2**20, "max_rss_mb": _max_rss_mb()}
+            "wall_setup": 0.0, "memory_mb": 5 * n * 8 / 2**20, "max_rss_mb": max_rss_mb()}
 
 
 def table_wall_time(study_path: Path, jobs: int, cold: bool) -> dict:
@@ -147,10 +147,6 @@ def peer_comparison(registry, n: int = 200) -> list[dict]:
                      "ns_per_particle_step": result.cost["ns_per_particle_step"],
                      "wall_s": result.cost["wall_loop"], "speedup_over_peer": peer["wall_s"] / result.cost["wall_loop"]})
     return rows
-
-
-def _max_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios=(1.0, 1.5, 2.0, 3.0),

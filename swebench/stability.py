@@ -192,32 +192,41 @@ def _perturbed_initial(initial, eps: float, q_ref: float, x):
     return h * (1.0 + eps * noise[0]), q + eps * q_ref * noise[1] * wet
 
 
-def perturbed_scene(scene, n: int, t_end: float, eps: float = PERTURBATION):
-    """``scene`` with its initial state perturbed as in :func:`_perturbed_initial`."""
-    return replace(scene, initial=partial(_perturbed_initial, scene.initial, eps, q_scale(scene, n, t_end)))
+def perturbed_scene(scene, q_ref: float, eps: float = PERTURBATION):
+    """``scene`` with its initial state perturbed as in :func:`_perturbed_initial`
+    (``q_ref``: the discharge scale, :func:`q_scale`)."""
+    return replace(scene, initial=partial(_perturbed_initial, scene.initial, eps, q_ref))
 
 
 def _weighted_l1(fields, dh, dq, s_h, s_q) -> float:
     return float(np.sum(fields.volume * (np.abs(dh) / s_h + np.abs(dq) / s_q)))
 
 
-def amplification(result, perturbed_result, scene, n: int, t_end: float) -> float:
+def amplification(result, perturbed_result, scene, shaken, q_ref: float) -> float:
     """How much the run amplifies a small perturbation of its initial state: the weighted L1
-    distance (h / max h_0, q / q_scale) between the perturbed and the unperturbed run at the
-    end, over the same distance at t = 0. inf if the perturbed run failed."""
+    distance (h / max h_0, q / q_ref) between the run of ``shaken`` (the perturbed scene) and
+    the run of ``scene`` at the end, over the same distance at t = 0. inf if the perturbed
+    run failed."""
     if result.fields is None or not result.ok:
         return math.nan
     if perturbed_result.fields is None or not perturbed_result.ok:
         return math.inf
     f, p = result.fields, perturbed_result.fields
     h0, q0, _ = scene.initial_state(f.x)
-    s_h, s_q = float(np.max(h0)) or 1.0, q_scale(scene, n, t_end)
-    hp, qp, _ = perturbed_scene(scene, n, t_end).initial_state(f.x)
+    s_h, s_q = float(np.max(h0)) or 1.0, q_ref
+    hp, qp, _ = shaken.initial_state(f.x)
     start = _weighted_l1(f, hp - h0, qp - q0, s_h, s_q)
     return _weighted_l1(f, p.h - f.h, p.q - f.q, s_h, s_q) / start if start > 0 else math.nan
 
 
 # -- one combination -------------------------------------------------------------------------
+
+def _crashed(resolved, exc):
+    """The failed result of a run that raised."""
+    from .result import RunResult
+
+    return RunResult(config=resolved.as_dict(), status="failed", reason=f"error: {type(exc).__name__}: {exc}")
+
 
 def _as_config(combination):
     from .config import RunConfig
@@ -240,8 +249,9 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
     scene = registry.get("scene", config.scene).obj
     resolved = config.resolve(registry, "stability combination")
     cache: dict[float, object] = {}
-
     t_ref = resolved.t_end or scene.t_end
+    q_ref = q_scale(scene, config.n, t_ref)
+    shaken = perturbed_scene(scene, q_ref)
 
     def limited(cfl: float):
         if config.steps is not None:
@@ -254,10 +264,7 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
             try:
                 cache[cfl] = run_fn(limited(cfl), registry)
             except Exception as exc:  # a crash is a failure of this CFL, not of the map
-                from .result import RunResult
-
-                cache[cfl] = RunResult(config=resolved.as_dict(), status="failed",
-                                       reason=f"error: {type(exc).__name__}: {exc}")
+                cache[cfl] = _crashed(resolved, exc)
         return cache[cfl]
 
     perturbed_cache: dict[float, float] = {}
@@ -267,13 +274,10 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
         if cfl not in perturbed_cache:
             run_config = limited(cfl).resolve(registry, "stability combination")
             try:
-                shaken = perturbed_scene(scene, config.n, t_ref)
                 other = registry.get("scheme", resolved.scheme).obj.simulate(run_config, shaken, registry)
-            except Exception as exc:  # a crash is a failure of this CFL, not of the map
-                from .result import RunResult
-
-                other = RunResult(config=resolved.as_dict(), status="failed", reason=f"error: {exc}")
-            perturbed_cache[cfl] = amplification(run_at(cfl), other, scene, config.n, t_ref)
+            except Exception as exc:
+                other = _crashed(resolved, exc)
+            perturbed_cache[cfl] = amplification(run_at(cfl), other, scene, shaken, q_ref)
         return perturbed_cache[cfl]
 
     def stable(cfl: float) -> bool:

@@ -17,13 +17,18 @@ from swebench.run import run
 ROOT = Path(__file__).parents[1]
 
 
-def test_fused_reference_loop_computes_what_the_engine_computes(registry):
-    # The benchmark's speed floor must be the same scheme, or the ratio means nothing.
-    n = 200
+def _lake_over_the_bump(n):
+    """dx, Z and the TF scene's initial (h, q) at n cell centres, for the fused loops."""
     dx = 25.0 / n
     x = (np.arange(n) + 0.5) * dx
     z = np.where((x > 8) & (x < 12), 0.2 - 0.05 * (x - 10) ** 2, 0.0)
-    h, q = np.maximum(0.66 - z, 0.0), np.zeros(n)
+    return dx, z, np.maximum(0.66 - z, 0.0), np.zeros(n)
+
+
+def test_fused_reference_loop_computes_what_the_engine_computes(registry):
+    # The benchmark's speed floor must be the same scheme, or the ratio means nothing.
+    n = 200
+    dx, z, h, q = _lake_over_the_bump(n)
     fused_hydrostatic_upwind(h, q, z, dx, 2000, 9.81, 0.45, 1.53, 0.66)
     engine = run(RunConfig(scene="goutal-tf", scheme="hydrostatic-upwind", n=n, steps=2000), registry)
     assert np.abs(engine.fields.h - h).max() < 1e-13
@@ -67,10 +72,7 @@ def test_speed_study_writes_table_and_figures(tmp_path):
 
 def test_fused_sph_loop_computes_what_the_engine_computes(registry):
     n = 200
-    dx = 25.0 / n
-    x = (np.arange(n) + 0.5) * dx
-    z = np.where((x > 8) & (x < 12), 0.2 - 0.05 * (x - 10) ** 2, 0.0)
-    h, q = np.maximum(0.66 - z, 0.0), np.zeros(n)
+    dx, z, h, q = _lake_over_the_bump(n)
     w = 0.5 / dx  # dx W'(-dx), cubic spline with h = dx
     fused_sph_nearest(h, q, z, -w, w, 2000, 9.81, 0.45, 1.53, 0.66)
     engine = run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=n, steps=2000), registry)

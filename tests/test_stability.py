@@ -132,9 +132,10 @@ def test_growth_of_a_small_perturbation_is_instability(registry):
     def amplification_at(cfl):
         config = RunConfig(scene="lake-immersed", n=50, flux="hll", cfl=cfl, **FV).resolve(registry, "test")
         base = run(config, registry)
-        shaken = stability.perturbed_scene(scene, 50, config.t_end)
+        q_ref = stability.q_scale(scene, 50, config.t_end)
+        shaken = stability.perturbed_scene(scene, q_ref)
         other = registry.get("scheme", config.scheme).obj.simulate(config, shaken, registry)
-        return base, stability.amplification(base, other, scene, 50, config.t_end)
+        return base, stability.amplification(base, other, scene, shaken, q_ref)
 
     _, at_045 = amplification_at(0.45)
     _, at_1 = amplification_at(1.0)
@@ -150,7 +151,7 @@ def test_perturbation_keeps_dry_points_dry(registry):
     scene = registry.get("scene", "lake-emerged").obj
     x = np.linspace(0.1, 24.9, 200)
     h, q, _ = scene.initial_state(x)
-    hp, qp, _ = stability.perturbed_scene(scene, 200, 100.0).initial_state(x)
+    hp, qp, _ = stability.perturbed_scene(scene, stability.q_scale(scene, 200, 100.0)).initial_state(x)
     dry = h == 0
     assert dry.any() and np.all(hp[dry] == 0) and np.all(qp[dry] == 0)
     assert 0 < np.abs(hp - h)[~dry].max() <= stability.PERTURBATION * h.max()

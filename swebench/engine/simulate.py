@@ -239,10 +239,10 @@ def _cost(t0, t1, t2, t3, diag, n, pairs_per_particle, loop_args) -> dict:
     return {"steps": steps, "wall_setup": t1 - t0, "wall_compile": t2 - t1, "wall_loop": loop,
             "wall_total": t3 - t0, "ns_per_particle_step": 1e9 * loop / (n * steps) if steps else math.nan,
             "pairs_per_particle": pairs_per_particle, "memory_mb": memory / 2**20,
-            "max_rss_mb": _max_rss_mb()}
+            "max_rss_mb": max_rss_mb()}
 
 
-def _max_rss_mb() -> float:
+def max_rss_mb() -> float:
     """The process's peak resident memory so far (MB): an upper bound of this run's peak (a
     worker process also holds the runs before it)."""
     try:
