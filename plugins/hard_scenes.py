@@ -36,9 +36,9 @@ from functools import partial
 import numpy as np
 
 import swebench
-from swebench import exact
+from swebench.core import exact
 from swebench.plugins.scenes import dam_break_initial, flat_bottom
-from swebench.scene import Boundary, Scene
+from swebench.core.scene import Boundary, Scene
 
 G = 9.81
 

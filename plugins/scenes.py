@@ -12,8 +12,8 @@ from functools import partial
 import numpy as np
 
 import swebench
-from swebench import exact
-from swebench.scene import Boundary, Scene
+from swebench.core import exact
+from swebench.core.scene import Boundary, Scene
 
 G = 9.81
 

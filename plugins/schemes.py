@@ -4,7 +4,7 @@ cells) and the hydrostatic reconstruction, a further well-balanced FV baseline (
 from functools import partial
 
 import swebench
-from swebench.engine.scheme import Scheme
+from swebench.core.scheme import Scheme
 from swebench.engine.simulate import simulate_cells, simulate_particles
 
 SPH_WB = Scheme(

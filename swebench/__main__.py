@@ -2,7 +2,7 @@
 
 import sys
 
-from .cli import main
+from swebench.cli.main import main
 
 # Guarded: worker processes of `swebench run -j N` may import this module.
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 import pytest
 
-from swebench.registry import load_registry
+from swebench.core.registry import load_registry
 
 PLUGIN_DIR = __import__("pathlib").Path(__file__).parent / "plugins"
 

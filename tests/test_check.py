@@ -15,10 +15,10 @@ import textwrap
 
 import pytest
 
-from swebench import checks
-from swebench.checks import FAILED, NOT_DECLARED, PASSED, SKIPPED, check, cmd_check
-from swebench.registry import KINDS, load_registry
-from swebench.testing import assert_conforms
+from swebench.kit import checks
+from swebench.kit.checks import FAILED, NOT_DECLARED, PASSED, SKIPPED, check, cmd_check
+from swebench.core.registry import KINDS, load_registry
+from swebench.kit.testing import assert_conforms
 
 BUILTIN = load_registry()
 BUILTINS = [(kind, e.name) for kind in KINDS for e in BUILTIN.entries(kind)
@@ -132,7 +132,7 @@ def test_a_failed_flux_contract_skips_the_engine_runs(broken_plugin):
 
 
 def test_an_unknown_name_is_a_plugin_error():
-    from swebench.errors import PluginError
+    from swebench.core.errors import PluginError
 
     with pytest.raises(PluginError, match="unknown flux 'hlll'.*Did you mean 'hll'"):
         cmd_check(check_args("flux", "hlll"))
@@ -156,7 +156,7 @@ def test_assert_conforms_passes_a_good_plugin_and_names_a_failure(broken_plugin)
 
 def test_the_fixture_is_registered_through_the_pytest11_entry_point(swebench_check):
     assert swebench_check is assert_conforms
-    assert any(ep.value == "swebench.testing" for ep in importlib.metadata.entry_points(group="pytest11"))
+    assert any(ep.value == "swebench.kit.testing" for ep in importlib.metadata.entry_points(group="pytest11"))
 
 
 # -- (c) and (d): a third-party flux end to end -------------------------------------------------------
@@ -263,7 +263,7 @@ def installed_package(tmp_path):
 
 
 def _cli_has_check() -> bool:
-    from swebench.cli import build_parser
+    from swebench.cli.main import build_parser
 
     try:
         build_parser().parse_args(["check", "flux", "hll"])
@@ -292,7 +292,7 @@ def test_an_installed_package_registers_checks_and_runs(installed_package, tmp_p
 
     # The package tests itself in one line, with the installed pytest plugin.
     (tmp_path / "test_myflux.py").write_text(textwrap.dedent('''
-        from swebench.testing import assert_conforms
+        from swebench.kit.testing import assert_conforms
 
         def test_myflux():
             assert_conforms("flux", "my-rusanov")
@@ -307,7 +307,7 @@ def test_an_installed_package_registers_checks_and_runs(installed_package, tmp_p
 
 
 def test_pair_average_range_catches_an_average_outside_its_pair():
-    from swebench.checks import pair_average_range
+    from swebench.kit.checks import pair_average_range
 
     assert pair_average_range(lambda f_h, x_l, H_l, x_r, H_r: (x_l if f_h > 0 else x_r, H_l if f_h > 0 else H_r)).ok
     extrapolating = pair_average_range(lambda f_h, x_l, H_l, x_r, H_r: (1.5 * x_l - 0.5 * x_r, H_l))

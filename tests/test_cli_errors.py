@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from swebench.registry import load_registry
+from swebench.core.registry import load_registry
 
 REGISTRY = load_registry()
 # Name checks run through every plugin kind, so a built-in still being written (hence

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from swebench.config import RunConfig
-from swebench.run import run
+from swebench.core.config import RunConfig
+from swebench.runner.run import run
 
 TOL = 1e-12  # relative to the initial total; the loops add up O(n) terms per step for 100 steps
 

@@ -10,9 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swebench import convergence as cv
-from swebench.registry import load_registry
-from swebench.study import load_study, run_study
+from swebench.analysis import convergence as cv
+from swebench.core.registry import load_registry
+from swebench.runner.formats import latex_escape
+from swebench.runner.execute import run_study
+from swebench.runner.study import load_study
 
 REG = load_registry()
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,7 +133,7 @@ def test_formats():
     assert latex.startswith("\\begin{tabular}{") and latex.rstrip().endswith("\\end{tabular}")
     assert "h/dx=1" in latex and "l1 EOC" in latex and "\\hline" in latex
     assert latex.count("\\\\") == len(wide) + 1
-    assert cv.latex_escape("a_b & 5 %") == "a\\_b \\& 5 \\%"
+    assert latex_escape("a_b & 5 %") == "a\\_b \\& 5 \\%"
 
 
 def test_figure(tmp_path):

@@ -2,7 +2,8 @@
 
 import pytest
 
-from swebench.study import load_study, run_study
+from swebench.runner.execute import run_study
+from swebench.runner.study import load_study
 
 pytest.importorskip("distributed")
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from swebench.config import RunConfig
-from swebench.run import run
+from swebench.core.config import RunConfig
+from swebench.runner.run import run
 
 CASES = [
     dict(scene="goutal-tf", scheme="sph-wb"),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from swebench import exact
+from swebench.core import exact
 
 G = 9.81
 X = np.union1d(np.linspace(0.0, 25.0, 2001), [10.0, exact.tfs_shock_position(0.18, 0.33, G)])

@@ -3,15 +3,15 @@
 Every flux found in the registry is checked, so a new flux plugin is tested automatically:
 consistency, mirror symmetry, dry states, positivity (for the fluxes declared positive), the
 sonic points, a short dam break against Stoker's exact solution, and agreement of the
-compiled function with the Python one. The checks themselves live in :mod:`swebench.checks`
+compiled function with the Python one. The checks themselves live in :mod:`swebench.kit.checks`
 (the battery of ``swebench check flux NAME``); each test here asserts one of them.
 """
 
 import numpy as np
 import pytest
 
-from swebench import checks
-from swebench.registry import load_registry
+from swebench.kit import checks
+from swebench.core.registry import load_registry
 
 REG = load_registry()
 FLUXES = REG.entries("flux")

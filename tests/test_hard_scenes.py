@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from swebench import exact
-from swebench.config import RunConfig
+from swebench.core import exact
+from swebench.core.config import RunConfig
 from swebench.plugins import hard_scenes
-from swebench.registry import load_registry
-from swebench.run import run
+from swebench.core.registry import load_registry
+from swebench.runner.run import run
 
 REG = load_registry()
 SCENES = {e.name: e.obj for e in REG.entries("scene")}

@@ -5,9 +5,9 @@ conservation, first order on the bumps, and the configuration it accepts."""
 import numpy as np
 import pytest
 
-from swebench.config import RunConfig
-from swebench.errors import ConfigError
-from swebench.run import run
+from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError
+from swebench.runner.run import run
 
 from test_well_balanced import FLUXES, ROUND_OFF, lake_deviation
 

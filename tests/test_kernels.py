@@ -3,7 +3,7 @@
 Parametrized over the registry, so a kernel added by any plugin is checked the same way.
 W(r, h) = C_d / h^d theta(|r|/h);  W'(r) = dW/dr = C_1 / h^2 dtheta(|r|/h) sign(r).
 The battery's checks (normalisation, derivative, support, compiled code) live in
-:mod:`swebench.checks`; the lattice sums and the spec's constants are checked here.
+:mod:`swebench.kit.checks`; the lattice sums and the spec's constants are checked here.
 """
 
 import math
@@ -11,10 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from swebench import checks
-from swebench.checks import kernel_dw as dW
-from swebench.checks import kernel_w as W
-from swebench.registry import load_registry
+from swebench.kit import checks
+from swebench.kit.checks import kernel_dw as dW
+from swebench.kit.checks import kernel_w as W
+from swebench.core.registry import load_registry
 
 reg = load_registry()
 KERNELS = reg.entries("kernel")

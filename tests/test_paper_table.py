@@ -4,8 +4,9 @@ from pathlib import Path
 
 import pytest
 
-from swebench.study import load_study, run_study
-from swebench.tables import paper_table
+from swebench.runner.execute import run_study
+from swebench.runner.study import load_study
+from swebench.analysis.tables import paper_table
 
 STUDY = Path(__file__).parents[1] / "studies" / "paper_table.toml"
 
@@ -43,7 +44,7 @@ def test_mesh_independent_l2_is_reported(table):
 
 
 def test_table_prints_latex(capsys, tmp_path):
-    from swebench.cli import main
+    from swebench.cli.main import main
 
     assert main(["table", str(STUDY), "--format", "latex", "-q", "-j", "1", "--results", str(tmp_path)]) == 0
     out = capsys.readouterr().out

@@ -4,8 +4,8 @@ every figure it shows is in the repository and drawn by docs/make_figures.py."""
 import re
 from pathlib import Path
 
-from swebench.checks import check
-from swebench.registry import load_registry
+from swebench.kit.checks import check
+from swebench.core.registry import load_registry
 
 README = Path(__file__).parents[1] / "README.md"
 

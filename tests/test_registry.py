@@ -6,10 +6,10 @@ import textwrap
 
 import pytest
 
-from swebench.config import RunConfig
-from swebench.errors import ConfigError, PluginError
-from swebench.registry import KINDS, load_registry
-from swebench.run import run
+from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError, PluginError
+from swebench.core.registry import KINDS, load_registry
+from swebench.runner.run import run
 
 
 def test_builtins_register_through_the_entry_point_group():
@@ -121,7 +121,7 @@ def test_a_broken_installed_plugin_is_reported_and_the_builtins_still_load(monke
 def test_the_cli_lists_broken_plugins_with_their_origin(monkeypatch, capsys):
     import importlib.metadata as md
 
-    from swebench.cli import main
+    from swebench.cli.main import main
 
     real = md.entry_points
     monkeypatch.setattr(md, "entry_points", lambda **kw: list(real(**kw)) + (

@@ -5,11 +5,11 @@ consistency defect on jittered particles (spec sections 2 and 4)."""
 import numpy as np
 import pytest
 
-from swebench.config import RunConfig
+from swebench.core.config import RunConfig
 from swebench.engine import simulate
 from swebench.engine.particles import build_pairs, lattice, renormalised, with_ghosts
-from swebench.errors import ConfigError
-from swebench.run import run
+from swebench.core.errors import ConfigError
+from swebench.runner.run import run
 
 from test_well_balanced import JITTERED, ROUND_OFF, lake_deviation
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from swebench.registry import load_registry
+from swebench.core.registry import load_registry
 
 REG = load_registry()  # other plugins may be missing: they end up in REG.broken
 SCENES = {e.name: e.obj for e in REG.entries("scene")}

@@ -9,10 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swebench._fused import fused_hydrostatic_upwind, fused_sph_nearest
-from swebench.config import RunConfig
+from swebench.engine.fused import fused_hydrostatic_upwind, fused_sph_nearest
+from swebench.core.config import RunConfig
 from swebench.engine import simulate
-from swebench.run import run
+from swebench.runner.run import run
 
 ROOT = Path(__file__).parents[1]
 

@@ -8,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swebench import stability
-from swebench.config import RunConfig
-from swebench.run import run
-from swebench.study import Study
+from swebench.analysis import stability
+from swebench.core.config import RunConfig
+from swebench.runner.run import run
+from swebench.runner.study import Study
 
 SPH = dict(scheme="sph-wb", kernel="cubic-spline", h_ratio=1.0)
 FV = dict(scheme="hydrostatic-upwind")

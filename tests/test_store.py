@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from swebench.run import run
-from swebench.store import ResultStore, describe, run_key
-from swebench.study import load_study, run_study
+from swebench.runner.run import run
+from swebench.runner.store import ResultStore, describe, run_key
+from swebench.runner.execute import run_study
+from swebench.runner.study import load_study
 
 ROOT = Path(__file__).parents[1]
 STUDY = """

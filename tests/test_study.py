@@ -14,13 +14,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swebench.config import RunConfig
-from swebench.errors import ConfigError, PluginError
-from swebench.registry import Entry, Registry
-from swebench.result import RunResult
-from swebench.scene import Boundary, Scene
-from swebench.study import load_study, run_study, write_csv
-from swebench.tables import PAPER_TABLE, case_of, paper_table, to_markdown
+from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError, PluginError
+from swebench.core.registry import Entry, Registry
+from swebench.core.result import RunResult
+from swebench.core.scene import Boundary, Scene
+from swebench.runner.execute import run_study, write_csv
+from swebench.runner.study import load_study
+from swebench.analysis.tables import PAPER_TABLE, case_of, paper_table
+from swebench.runner.formats import to_markdown
 
 SCENES = ("goutal-tf", "goutal-tfs", "goutal-sf")
 

@@ -6,8 +6,8 @@ import argparse
 import numpy as np
 import pytest
 
-from swebench import talk_figures as tf
-from swebench.registry import load_registry
+from swebench.analysis import talk_figures as tf
+from swebench.core.registry import load_registry
 
 REG = load_registry()
 KERNEL = REG.get("kernel", "cubic-spline").obj

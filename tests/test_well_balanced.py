@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from swebench.config import RunConfig
-from swebench.registry import load_registry
-from swebench.run import run
+from swebench.core.config import RunConfig
+from swebench.core.registry import load_registry
+from swebench.runner.run import run
 
 BUILTIN = load_registry()
 KERNELS = BUILTIN.names("kernel")

@@ -2,7 +2,7 @@
 # Names bound by the generated header: njit, flux, pair_average, [xbar_average], source,
 # and the flags HX_VARIABLES (fluxes on W = (H, Hu) with X weights) and DRY (dry states occur).
 
-# Boundary kinds, in the order of swebench.scene.BOUNDARY_KINDS.
+# Boundary kinds, in the order of swebench.core.scene.BOUNDARY_KINDS.
 INFLOW = 0
 OUTFLOW = 1
 WALL = 2

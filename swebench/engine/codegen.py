@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numba
 
-from .. import __version__
+from swebench.core.version import __version__
 
 TEMPLATE_DIR = Path(__file__).parent
 # Division by zero gives inf/nan as in numpy, which the loop detects, instead of a Python
@@ -93,7 +93,7 @@ def bind(module_name: str, function_name: str, path: str, compiled: bool):
         if importlib.util.find_spec(module_name) is not None:
             module = importlib.import_module(module_name)
         else:
-            from ..registry import import_plugin_file
+            from swebench.core.registry import import_plugin_file
 
             module = import_plugin_file(path)
     return jit_plugin(getattr(module, function_name), compiled)

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..scene import BOUNDARY_KINDS, Scene
+from swebench.core.errors import ConfigError
+from swebench.core.scene import BOUNDARY_KINDS, Scene
 
 
 @dataclass

@@ -15,11 +15,11 @@ import logging
 import numba
 import numpy as np
 
-from ..metrics import errors_against_exact
-from ..result import Fields, RunResult
-from ..scene import Scene
-from . import codegen
-from .particles import (boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, renormalised,
+from swebench.core.metrics import errors_against_exact
+from swebench.core.result import Fields, RunResult
+from swebench.core.scene import Scene
+from swebench.engine import codegen
+from swebench.engine.particles import (boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, renormalised,
                         with_ghosts)
 
 STATUS_REASONS = {

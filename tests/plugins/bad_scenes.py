@@ -3,7 +3,7 @@
 import numpy as np
 
 import swebench
-from swebench.scene import Boundary, Scene
+from swebench.core.scene import Boundary, Scene
 
 
 def flat(x):

@@ -1,11 +1,11 @@
 """Convergence studies: errors against exact solutions as N doubles, with the experimental
 order of convergence (EOC), laid out like Trixi.jl's convergence tables.
 
-- :func:`run_with_regions` runs one configuration like :func:`swebench.run.run` and, on the
+- :func:`run_with_regions` runs one configuration like :func:`swebench.runner.run.run` and, on the
   transcritical bump with a hydraulic jump, adds the errors away from the jump
   (|x - x_s| >= :data:`JUMP_WINDOW`) and at it (|x - x_s| < :data:`JUMP_WINDOW`), with x_s
   from :func:`swebench.exact.tfs_shock_position`: metrics ``l1_h_smooth``, ``linf_q_jump``...
-  Pass it as ``run_fn`` to :func:`swebench.study.run_study`.
+  Pass it as ``run_fn`` to :func:`swebench.runner.execute.run_study`.
 - :func:`convergence_table`: the tidy table, one row per case, plugin combination,
   variable (h, q), norm (l1, l2dx, linf) and N, with ``error`` and
   ``eoc = log(e_coarse / e_fine) / log(N_fine / N_coarse)`` (log2(e_{N/2} / e_N) when N
@@ -30,8 +30,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import exact
-from .metrics import norms
+from swebench.core import exact
+from swebench.core.metrics import norms
+from swebench.runner import options
+from swebench.runner.formats import to_latex
 
 NORMS = ("l1", "l2dx", "linf")
 VARIABLES = ("h", "q")
@@ -80,9 +82,9 @@ def region_errors(scene, fields, t: float, window: float = JUMP_WINDOW) -> dict[
 
 
 def run_with_regions(config, registry):
-    """:func:`swebench.run.run`, plus the errors away from and at the jump on the scenes of
+    """:func:`swebench.runner.run.run`, plus the errors away from and at the jump on the scenes of
     :data:`JUMP_SCENES` (a module-level function, so it can go to worker processes)."""
-    from .run import run
+    from swebench.runner.run import run
 
     result = run(config, registry)
     if config.scene in JUMP_SCENES and result.ok and result.fields is not None:
@@ -164,7 +166,7 @@ def _varying_other_keys(df: pd.DataFrame) -> list[str]:
 
 def convergence_table(df: pd.DataFrame) -> pd.DataFrame:
     """The tidy convergence table of a study's run table (one row per run, as
-    :func:`swebench.study.run_study` returns it).
+    :func:`swebench.runner.execute.run_study` returns it).
 
     One row per case, combination, variable, norm and N with ``error`` and ``eoc`` (NaN on
     the coarsest level). Runs of scenes without an exact solution are left out; a failed run
@@ -286,7 +288,7 @@ def _formats(wide: pd.DataFrame) -> dict:
 
 def to_markdown_table(wide: pd.DataFrame) -> str:
     """The wide table as GitHub Markdown (errors 3 significant digits, EOCs 2 decimals)."""
-    from .tables import to_markdown
+    from swebench.runner.formats import to_markdown
 
     return to_markdown(_display(wide), formats=_formats(wide))
 
@@ -295,59 +297,6 @@ def to_csv_table(tidy: pd.DataFrame) -> str:
     """The tidy table as CSV: case, scheme, combination, flux, kernel, h_ratio, variable,
     norm, n, error, eoc, status."""
     return tidy.to_csv(index=False)
-
-
-_LATEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
-                  "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
-
-
-def latex_escape(text: str) -> str:
-    """Escape LaTeX's special characters in plain text."""
-    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in str(text))
-
-
-def to_latex(df: pd.DataFrame, formats: dict | None = None, group: tuple[str, ...] = ()) -> str:
-    """A LaTeX ``tabular`` (no packages needed): text columns left-aligned, numeric ones
-    right-aligned, a rule under the header and before every row where a ``group`` column
-    changes to a non-empty value."""
-    from .tables import format_value
-
-    formats = formats or {}
-    columns = [str(c) for c in df.columns]
-    body = []
-    for row in df.itertuples(index=False):
-        cells = []
-        for column, value in zip(columns, row):
-            value = value.item() if hasattr(value, "item") else value
-            text = formats[column](value) if column in formats else format_value(column, value)
-            cells.append(text)
-        body.append(cells)
-
-    def numeric(i):
-        for cells in body:
-            text = cells[i]
-            if text and not _is_float(text):
-                return False
-        return bool(body)
-
-    spec = "".join("r" if numeric(i) else "l" for i in range(len(columns)))
-    lines = [f"\\begin{{tabular}}{{{spec}}}", "\\hline",
-             " & ".join(latex_escape(c) for c in columns) + r" \\", "\\hline"]
-    group_index = [columns.index(g) for g in group if g in columns]
-    for k, cells in enumerate(body):
-        if k > 0 and any(cells[i] for i in group_index):
-            lines.append("\\hline")
-        lines.append(" & ".join(latex_escape(c) for c in cells) + r" \\")
-    lines += ["\\hline", "\\end{tabular}"]
-    return "\n".join(lines) + "\n"
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-        return True
-    except ValueError:
-        return False
 
 
 def to_latex_table(wide: pd.DataFrame) -> str:
@@ -409,7 +358,7 @@ def convergence_figure(tidy: pd.DataFrame, path_stem, norm: str = "l1", title: s
     fig.suptitle(title or f"convergence against exact solutions, {norm} norm")
     legend_rows = math.ceil(len(handles) / min(3, len(handles)))
     fig.tight_layout(rect=(0, min(0.45, (0.25 + 0.2 * legend_rows) / fig.get_figheight()), 1, 0.97))
-    from .figures import save_figure
+    from swebench.analysis.plotting import save_figure
 
     return save_figure(fig, path_stem)
 
@@ -428,9 +377,7 @@ def configure_parser(p) -> None:
     p.add_argument("--format", choices=FORMATS, default="markdown",
                    help="markdown or latex: the wide table (error and EOC per norm, mean row); "
                         "csv: the tidy table (case, scheme, combination, ..., variable, norm, n, error, eoc)")
-    from .cli import _positive_int
-
-    p.add_argument("-j", "--jobs", type=_positive_int, default=os.cpu_count() or 1,
+    p.add_argument("-j", "--jobs", type=options.positive_int, default=os.cpu_count() or 1,
                    help="parallel runs (default: the number of cores)")
     p.add_argument("--plot", metavar="PATH",
                    help="also draw log-log error plots: PATH-l1.png/.pdf, PATH-l2dx..., PATH-linf...")
@@ -444,15 +391,14 @@ def configure_parser(p) -> None:
 def cmd_converge(args) -> int:
     """``swebench converge STUDY``: run the study (with the jump split of
     :func:`run_with_regions`), print its convergence table, optionally draw the plots."""
-    from .registry import load_registry
-    from .study import load_study, run_study
+    from swebench.runner.execute import run_study
+    from swebench.runner.study import load_study
 
     study = load_study(args.study)
-    plugins = [*study.plugins, *getattr(args, "plugin", [])]
-    registry = load_registry(plugins=plugins)
+    registry, plugins = options.registry_for(args, study)
     store = None
     if not getattr(args, "no_store", True):
-        from .store import ResultStore
+        from swebench.runner.store import ResultStore
 
         store = ResultStore(Path(args.results) / study.name / STORE_FOLDER)
     df = run_study(study, registry, run_fn=run_with_regions, jobs=getattr(args, "jobs", 1),

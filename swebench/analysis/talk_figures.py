@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import RunConfig
-from .run import run
+from swebench.core.config import RunConfig
+from swebench.runner.run import run
 
 DEFAULT_OUT = Path("figures/talk")
 N = 200
@@ -56,7 +56,7 @@ def _subplots(*args, **kwargs):
 
 
 def _save(fig, out_dir: Path, name: str) -> list[Path]:
-    from .figures import save_figure
+    from swebench.analysis.plotting import save_figure
 
     return save_figure(fig, Path(out_dir) / name)
 
@@ -371,7 +371,7 @@ def configure_parser(p) -> None:
 
 def cmd_figures(args) -> int:
     """``swebench figures``: draw the talk's figures and print the written paths."""
-    from .registry import load_registry
+    from swebench.core.registry import load_registry
 
     registry = load_registry(plugins=getattr(args, "plugin", []) or [])
     for path in make_figures(registry, getattr(args, "out", DEFAULT_OUT), getattr(args, "only", None)):

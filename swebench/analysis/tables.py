@@ -6,6 +6,9 @@ import math
 
 import pandas as pd
 
+from swebench.runner import options
+from swebench.runner.formats import to_latex, to_markdown
+
 # Published discharge errors at t = 600 s, (L2 without dx weight, Linf). Reference data to
 # compare against: never a result.
 PAPER_TABLE: dict[tuple[str, str], tuple[float, float]] = {
@@ -72,56 +75,18 @@ def _scheme_rank(scheme) -> int:
     return PAPER_SCHEMES.index(scheme) if scheme in PAPER_SCHEMES else len(PAPER_SCHEMES)
 
 
-# -- Markdown ------------------------------------------------------------------------------
-
-def format_value(column: str, value) -> str:
-    """3 significant digits in E format (5.98E-02); dev_* columns as signed percentages."""
-    if _missing(value):
-        return ""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return str(value).replace("|", "\\|")
-    if column.startswith("dev_"):
-        return f"{100 * value:+.1f} %"
-    if isinstance(value, float):
-        return f"{value:.2E}"
-    return str(value)
+def configure_parser(p) -> None:
+    options.add_run_options(p)
+    p.add_argument("--format", choices=("markdown", "csv", "latex"), default="markdown")
 
 
-def to_markdown(df: pd.DataFrame, formats: dict | None = None) -> str:
-    """A GitHub-style Markdown table; ``formats`` maps a column to its own formatter."""
-    formats = formats or {}
-    columns = [str(c) for c in df.columns]
-    body = [[formats.get(c, lambda v, c=c: format_value(c, v))(_plain(v)) for c, v in zip(columns, row)]
-            for row in df.itertuples(index=False)]
-    widths = [max([len(c)] + [len(r[i]) for r in body]) for i, c in enumerate(columns)]
-    numeric = [all(_looks_numeric(r[i]) for r in body) and body != [] for i in range(len(columns))]
+def cmd_table(args) -> int:
+    from swebench.runner.commands import run_from_args
 
-    def line(cells):
-        return "| " + " | ".join(cell.rjust(w) if num else cell.ljust(w)
-                                 for cell, w, num in zip(cells, widths, numeric)) + " |"
-
-    rule = "|" + "|".join(("-" * (w + 1) + ":") if num else ("-" * (w + 2))
-                          for w, num in zip(widths, numeric)) + "|"
-    return "\n".join([line(columns), rule, *(line(r) for r in body)])
-
-
-def _missing(value) -> bool:
-    try:
-        return value is None or bool(pd.isna(value))
-    except (TypeError, ValueError):  # a list or array in a cell
-        return False
-
-
-def _plain(value):
-    """numpy scalars as Python numbers, so that int columns print as ints."""
-    return value.item() if hasattr(value, "item") else value
-
-
-def _looks_numeric(cell: str) -> bool:
-    if not cell:
-        return True
-    try:
-        float(cell.replace(" %", ""))
-        return True
-    except ValueError:
-        return False
+    _, df = run_from_args(args)
+    table = paper_table(df)
+    if args.format == "latex":
+        print(to_latex(table, group=("case",)), end="")
+    else:
+        print(to_markdown(table) if args.format == "markdown" else table.to_csv(index=False), end="")
+    return 0

@@ -22,8 +22,8 @@ from typing import Any, Callable
 
 import pluggy
 
-from . import hookspecs
-from .errors import PluginError
+from swebench.core import hookspecs
+from swebench.core.errors import PluginError
 
 KINDS = ("kernel", "flux", "average", "source", "scene", "scheme")
 ENTRY_POINT_GROUP = "swebench.plugins"
@@ -177,11 +177,11 @@ class Registry:
         return self._add("source", name, func, summary, reference, props, func.__doc__)
 
     def add_scene(self, scene, *, reference, summary="", **properties) -> Entry:
-        """Register a scene (a :class:`swebench.scene.Scene`)."""
-        from .scene import Scene
+        """Register a scene (a :class:`swebench.Scene`)."""
+        from swebench.core.scene import Scene
 
         if not isinstance(scene, Scene):
-            raise PluginError(f"add_scene from {self.origin}: expected a swebench.scene.Scene, "
+            raise PluginError(f"add_scene from {self.origin}: expected a swebench.Scene, "
                               f"got {type(scene).__name__}")
         props = {"dry": scene.dry, "exact": scene.exact is not None, "steady": scene.steady,
                  "boundaries": f"{scene.left.kind}|{scene.right.kind}", **properties}
@@ -189,11 +189,11 @@ class Registry:
                          props, scene.description)
 
     def add_scheme(self, scheme, *, reference, summary="", **properties) -> Entry:
-        """Register a scheme (a :class:`swebench.engine.scheme.Scheme`)."""
-        from .engine.scheme import Scheme
+        """Register a scheme (a :class:`swebench.Scheme`)."""
+        from swebench.core.scheme import Scheme
 
         if not isinstance(scheme, Scheme):
-            raise PluginError(f"add_scheme from {self.origin}: expected a swebench.engine.scheme.Scheme")
+            raise PluginError(f"add_scheme from {self.origin}: expected a swebench.Scheme")
         props = {"discretisation": scheme.discretisation, "defaults": dict(scheme.defaults), **properties}
         return self._add("scheme", scheme.name, scheme, summary or scheme.summary, reference,
                          props, scheme.__doc__)

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from .errors import SwebenchError
+from swebench.core.errors import SwebenchError
 
 
 def pyclaw_bump(n: int = 200, t_end: float = 600.0, cfl: float = 0.45, q_in: float = 1.53,

@@ -1,49 +1,16 @@
-"""Figures of studies, drawn with matplotlib (Agg) and saved as PNG and PDF."""
+"""Work precision: error against cost for every combination and N of a study
+(``swebench speed``)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-
-# The plugin choices that tell two runs of a study apart (N aside).
-COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "layout",
-                    "jitter", "cfl")
-
-
-def combination_label(row, keys) -> str:
-    parts = []
-    for key in keys:
-        value = row.get(key)
-        if value is None or (isinstance(value, float) and pd.isna(value)) or value == "":
-            continue
-        parts.append(f"{value}" if key == "scheme" else f"{key}={value}")
-    return " ".join(parts)
-
-
-def varying_keys(df: pd.DataFrame) -> list[str]:
-    """The scheme, and the combination keys that take more than one value within a scheme
-    (a source that only follows from the scheme's default does not tell runs apart)."""
-    keys = [k for k in COMBINATION_KEYS if k in df and k != "scheme"
-            and (df.groupby("scheme")[k].agg(lambda v: v.astype(str).nunique()) > 1).any()]
-    return ["scheme"] + keys
-
-
-def save_figure(fig, path_stem, **savefig) -> list[Path]:
-    """Save ``fig`` as ``<path_stem>.png`` and ``.pdf`` (a given suffix is dropped), close it."""
-    path_stem = Path(path_stem)
-    if path_stem.suffix.lower() in (".png", ".pdf"):
-        path_stem = path_stem.with_suffix("")
-    path_stem.parent.mkdir(parents=True, exist_ok=True)
-    paths = [path_stem.parent / f"{path_stem.name}{ext}" for ext in (".png", ".pdf")]
-    for path in paths:
-        fig.savefig(path, dpi=120, **savefig)
-    plt.close(fig)
-    return paths
+from swebench.analysis.plotting import combination_label, plt, save_figure, varying_keys
+from swebench.runner import options
+from swebench.runner.commands import run_from_args
+from swebench.runner.formats import integer, to_markdown
 
 
 def work_precision_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -75,3 +42,23 @@ def work_precision_figure(table: pd.DataFrame, path_stem: Path, title: str) -> l
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle(title)
     return save_figure(fig, path_stem)
+
+
+def configure_parser(p) -> None:
+    options.add_run_options(p)
+    p.add_argument("--figures", default="figures", help="folder of the figures (default figures/)")
+
+
+def cmd_speed(args) -> int:
+    from swebench.runner.execute import write_csv
+
+    study, df = run_from_args(args)
+    results = Path(args.results) / study.name
+    runs = write_csv(df, results / "runs.csv")
+    table = work_precision_table(df)
+    write_csv(table, results / "work_precision.csv")
+    figures = work_precision_figure(table, Path(args.figures) / study.name / "work_precision",
+                                    study.description or study.name)
+    print(to_markdown(table, formats={"n": integer, "steps": integer}))
+    print(f"\nruns: {runs}\ntable: {results / 'work_precision.csv'}\nfigures: {', '.join(map(str, figures))}")
+    return 0

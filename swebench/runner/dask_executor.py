@@ -6,27 +6,26 @@ same plugins must be installed, or the same files reachable, on every worker.
 
 from __future__ import annotations
 
-from .errors import ConfigError, SwebenchError
+from swebench.core.errors import ConfigError, SwebenchError
+from swebench.runner.worker import failed_row, run_one
 
 _registries: dict[tuple[str, ...], object] = {}
 
 
 def _worker_run(specs: tuple[str, ...], run_fn, config, resolved, where) -> dict:
     """On a worker: the registry for these plugins (built once per worker), then the run."""
-    from .study import _failed_row, _run_one
-
     registry = _registries.get(specs)
     if registry is None:
-        from .registry import load_registry
+        from swebench.core.registry import load_registry
 
         registry = _registries[specs] = load_registry(plugins=list(specs))
     try:
-        return _run_one(run_fn, config, resolved, where, registry)
+        return run_one(run_fn, config, resolved, where, registry)
     except SwebenchError as exc:
-        return _failed_row(resolved, exc)
+        return failed_row(resolved, exc)
 
 
-def run_on_dask(todo, run_fn, jobs: int, specs, scheduler: str | None, finish, failed_row) -> None:
+def run_on_dask(todo, run_fn, jobs: int, specs, scheduler: str | None, finish) -> None:
     """Submit every run, hand each row to ``finish`` as it completes."""
     try:
         from distributed import Client, LocalCluster, as_completed

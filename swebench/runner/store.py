@@ -20,11 +20,11 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from . import __version__
-from .config import PLUGIN_KEYS
-from .errors import ConfigError
+from swebench.core.version import __version__
+from swebench.core.config import PLUGIN_KEYS
+from swebench.core.errors import ConfigError
 
-PACKAGE = Path(__file__).parent
+PACKAGE = Path(__file__).parents[1]  # the swebench package: every layer
 # Keys that name a run without changing what it computes.
 NOT_HASHED = ("label", "save_fields")
 

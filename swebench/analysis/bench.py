@@ -19,9 +19,11 @@ import numba
 import numpy as np
 import pandas as pd
 
-from .config import RunConfig
-from .engine.simulate import max_rss_mb
-from .run import run
+from swebench.core.config import RunConfig
+from swebench.core.errors import SwebenchError
+from swebench.engine.simulate import max_rss_mb
+from swebench.runner import options
+from swebench.runner.run import run
 
 SCENE = "goutal-tf"  # a transient over the bump: every branch of the loop is exercised
 
@@ -91,7 +93,7 @@ def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3, scheme: s
     the scheme's default source and averages, the bump's boundaries; for sph-wb the cubic
     spline with h = dx, nearest neighbours): the floor a plugin-composed loop is measured
     against."""
-    from ._fused import fused_hydrostatic_upwind, fused_sph_nearest
+    from swebench.engine.fused import fused_hydrostatic_upwind, fused_sph_nearest
 
     dx, z = _bump(n)
     if scheme == "sph-wb":
@@ -134,7 +136,7 @@ def table_wall_time(study_path: Path, jobs: int, cold: bool) -> dict:
 
 def peer_comparison(registry, n: int = 200) -> list[dict]:
     """PyClaw against both schemes on the transcritical bump, same N, CFL and final time."""
-    from .peers import pyclaw_bump
+    from swebench.engine.pyclaw_peer import pyclaw_bump
 
     peer = min((pyclaw_bump(n=n) for _ in range(2)), key=lambda r: r["wall_s"])
     rows = [{"benchmark": "peer", "scheme": peer["peer"], "n": n, "steps": peer["steps"],
@@ -183,3 +185,34 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
     df["machine"] = machine()
     df["numba"] = numba.__version__
     return df
+
+
+def configure_parser(p) -> None:
+    p.add_argument("--sizes", type=options.sizes, default=(100, 200, 400, 1600, 6400), metavar="N,N,...",
+                   help="particle counts (default 100,200,400,1600,6400)")
+    p.add_argument("--full", action="store_true", help="also N = 25600 ... 1000000 (slow)")
+    p.add_argument("--table", metavar="STUDY.toml", default="studies/paper_table.toml",
+                   help="study whose wall time is measured in a fresh process (default studies/paper_table.toml)")
+    p.add_argument("--no-cold", action="store_true", help="skip the cold-start (empty cache) table timing")
+    options.add_jobs_option(p)
+    p.add_argument("--pyclaw", action="store_true",
+                   help="also time Clawpack's PyClaw on the transcritical bump (optional extra [pyclaw])")
+    p.add_argument("--budget", type=float, default=2e7, metavar="PARTICLE_STEPS",
+                   help="particle-steps per timing (default 2e7)")
+    p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")
+
+
+def cmd_bench(args) -> int:
+    registry, _ = options.registry_for(args)
+    sizes = tuple(args.sizes) + ((25600, 102400, 409600, 1000000) if args.full else ())
+    table = Path(args.table)
+    if not table.is_file():
+        raise SwebenchError(f"--table {args.table}: no such study file (run from the project folder or give a path)")
+    df = run_benchmarks(registry, sizes=sizes, study_path=table, jobs=args.jobs, cold=not args.no_cold,
+                        budget=args.budget, pyclaw=args.pyclaw)
+    if args.output:
+        from swebench.runner.execute import write_csv
+
+        write_csv(df, args.output)
+    print(df.to_csv(index=False), end="")
+    return 0

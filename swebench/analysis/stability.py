@@ -2,7 +2,7 @@
 with the depth sign, spurious oscillations and spurious currents at the standard CFL 0.45.
 
 A *combination* is a run configuration without ``cfl`` (a study run, see
-:mod:`swebench.study`). For each one:
+:mod:`swebench.runner.study`). For each one:
 
 - ``max_stable_cfl``: found by :func:`bisect_threshold` on [:data:`CFL_LO`, :data:`CFL_HI`]
   = [0.05, 2.0]. The upper end is tried first (stable there: 2.0, no bisection), then the
@@ -67,6 +67,8 @@ from typing import Callable
 
 import numpy as np
 import pandas as pd
+
+from swebench.runner import options
 
 CFL_LO = 0.05
 CFL_HI = 2.0
@@ -223,13 +225,13 @@ def amplification(result, perturbed_result, scene, shaken, q_ref: float) -> floa
 
 def _crashed(resolved, exc):
     """The failed result of a run that raised."""
-    from .result import RunResult
+    from swebench.core.result import RunResult
 
     return RunResult(config=resolved.as_dict(), status="failed", reason=f"error: {type(exc).__name__}: {exc}")
 
 
 def _as_config(combination):
-    from .config import RunConfig
+    from swebench.core.config import RunConfig
 
     if isinstance(combination, RunConfig):
         return combination
@@ -240,10 +242,10 @@ def _as_config(combination):
 def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
     """One row of the map for ``combination`` (a RunConfig or a dict of RunConfig keys; its
     ``cfl`` is ignored)."""
-    from .convergence import combination_of
+    from swebench.analysis.convergence import combination_of
 
     if run_fn is None:
-        from .run import run as run_fn
+        from swebench.runner.run import run as run_fn
     # A halved time step already means unstable: stop there instead of crawling on.
     config = replace(_as_config(combination), save_fields=False, max_dt_halvings=0)
     scene = registry.get("scene", config.scene).obj
@@ -320,7 +322,7 @@ _worker_registry = None
 
 def _init_worker(plugins):
     global _worker_registry
-    from .registry import load_registry
+    from swebench.core.registry import load_registry
 
     _worker_registry = load_registry(plugins=list(plugins))
 
@@ -334,7 +336,7 @@ def _row_key(config, registry) -> str:
     (the stability criterion)."""
     import hashlib
 
-    from .store import describe, run_key
+    from swebench.runner.store import describe, run_key
 
     resolved = config.resolve(registry, "stability combination")
     criterion = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:8]
@@ -350,7 +352,7 @@ def _failed_row(config, exc) -> dict:
 
 def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: Path | None = None,
                   force: bool = False) -> pd.DataFrame:
-    """One row per combination of the study (a :class:`swebench.study.Study` or a study file),
+    """One row per combination of the study (a :class:`swebench.runner.study.Study` or a study file),
     in study order, columns :data:`COLUMNS`. The runs' ``cfl`` is ignored. With ``jobs > 1``
     the combinations go to worker processes that rebuild the registry from ``plugins``
     (default: the study's plugin list).
@@ -361,7 +363,7 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
     import json
     from concurrent.futures import as_completed
 
-    from .study import Study, load_study
+    from swebench.runner.study import Study, load_study
 
     study = study_or_path if isinstance(study_or_path, Study) else load_study(study_or_path)
     # Combinations differing only in cfl are one combination.
@@ -458,7 +460,7 @@ def stability_figure(df: pd.DataFrame, path_stem, title: str | None = None) -> l
     fig.colorbar(image, ax=ax, label=f"largest stable CFL (bisection on [{CFL_LO:g}, {CFL_HI:g}])")
     ax.set_title(title or "stability map: largest stable CFL", fontsize=10)
     fig.tight_layout()
-    from .figures import save_figure
+    from swebench.analysis.plotting import save_figure
 
     return save_figure(fig, path_stem, bbox_inches="tight")
 
@@ -480,7 +482,7 @@ def _cfl_text(value) -> str:
 
 def to_markdown_map(df: pd.DataFrame) -> str:
     """The map as GitHub Markdown (CFL with 3 decimals, ``none`` where no stable CFL was found)."""
-    from .tables import to_markdown
+    from swebench.runner.formats import to_markdown
 
     return to_markdown(df[[c for c in _PRINTED if c in df]], formats={"max_stable_cfl": _cfl_text,
                                                                        "n": lambda v: str(v)})
@@ -488,12 +490,10 @@ def to_markdown_map(df: pd.DataFrame) -> str:
 
 def configure_parser(p) -> None:
     """Add the arguments of ``swebench stability`` to an argparse (sub)parser ``p``."""
-    from .cli import _positive_int
-
     p.add_argument("study", metavar="STUDY.toml", help="study file (e.g. studies/stability.toml); cfl is ignored")
     p.add_argument("--format", choices=FORMATS, default="markdown",
                    help="markdown: the map's main columns; csv: every column")
-    p.add_argument("-j", "--jobs", type=_positive_int, default=os.cpu_count() or 1,
+    p.add_argument("-j", "--jobs", type=options.positive_int, default=os.cpu_count() or 1,
                    help="combinations bisected in parallel (default: the number of cores)")
     p.add_argument("--plot", metavar="PATH", help="also draw the heat map: PATH.png and PATH.pdf")
     p.add_argument("--results", default="results",
@@ -506,14 +506,12 @@ def configure_parser(p) -> None:
 def cmd_stability(args) -> int:
     """``swebench stability STUDY``: bisect the largest stable CFL of every combination, print
     the map, optionally draw the heat map."""
-    from .registry import load_registry
-    from .study import load_study
+    from swebench.runner.study import load_study
 
     study = load_study(args.study)
     if cfl_in_file(args.study):
         print(f"{args.study}: cfl is set but ignored (the bisection chooses it)", file=sys.stderr)
-    plugins = [*study.plugins, *getattr(args, "plugin", [])]
-    registry = load_registry(plugins=plugins)
+    registry, plugins = options.registry_for(args, study)
     store = None if getattr(args, "no_store", True) else Path(args.results) / study.name / "stability"
     df = stability_map(study, registry, jobs=getattr(args, "jobs", 1), plugins=plugins, store=store,
                        force=getattr(args, "force", False))

@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import ConfigError
+from swebench.core.errors import ConfigError
 
 BOUNDARY_KINDS = ("inflow", "outflow", "wall", "transmissive", "periodic")
 

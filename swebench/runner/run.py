@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from .config import RunConfig
-from .result import RunResult
+from swebench.core.config import RunConfig
+from swebench.core.result import RunResult
 
 
 def run(config: RunConfig, registry, where: str = "run") -> RunResult:

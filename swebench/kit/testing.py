@@ -2,7 +2,7 @@
 
 In the package's tests::
 
-    from swebench.testing import assert_conforms
+    from swebench.kit.testing import assert_conforms
 
     def test_myflux():
         assert_conforms("flux", "myflux", plugins=["myflux.py"])
@@ -25,10 +25,10 @@ import pytest
 def assert_conforms(kind: str, name: str, plugins=(), registry=None):
     """Run ``swebench check KIND NAME``; raise AssertionError with the report if a declared
     property fails. ``plugins``: plugin files or modules to load besides the installed ones;
-    ``registry``: an already loaded registry instead. Returns the :class:`~swebench.checks.Report`."""
+    ``registry``: an already loaded registry instead. Returns the :class:`~swebench.kit.checks.Report`."""
     __tracebackhide__ = True
-    from .checks import check
-    from .registry import load_registry
+    from swebench.kit.checks import check
+    from swebench.core.registry import load_registry
 
     registry = registry if registry is not None else load_registry(plugins=list(plugins))
     report = check(registry, kind, name)

@@ -1,0 +1,132 @@
+"""The battery of SPH kernels: normalisation per dimension, the derivative's moments and
+finite differences, support, monotonicity, compiled against Python."""
+
+from __future__ import annotations
+
+import math
+from typing import Iterator
+
+import numpy as np
+
+from swebench.kit.checks.report import (CheckFailed, Item, Measure)
+
+
+SPHERE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}  # measure of the unit (d-1)-sphere
+H = 0.7  # not 1, so that the h-scaling of W is exercised too
+
+
+def kernel_w(k, r, h, d=1):
+    """W(r, h) = C_d / h^d theta(|r| / h)."""
+    return k.normalisation[d] / h**d * k.theta(abs(r) / h)
+
+
+def kernel_dw(k, r, h):
+    """W'(r) = dW/dr = C_1 / h^2 dtheta(|r| / h) sign(r), in 1D."""
+    return k.normalisation[1] / h**2 * k.dtheta(abs(r) / h) * math.copysign(1.0, r)
+
+
+def breakpoints(k, h):
+    """Half-integer q inside the support: where the built-in piecewise profiles change form."""
+    return [h * q for q in np.arange(0.5, k.support, 0.5)]
+
+
+def radial_quad(f, k, h):
+    """int_0^{support h} f(r) dr, split at the breakpoints so quad meets smooth pieces."""
+    from scipy.integrate import quad
+
+    value, error = quad(f, 0.0, k.support * h, points=breakpoints(k, h), limit=200,
+                        epsabs=1e-13, epsrel=1e-13)
+    if not error < 1e-11:
+        raise CheckFailed(f"quadrature error {error:.2e} >= 1e-11: is the profile smooth between "
+                          "half-integer q?")
+    return value
+
+
+def kernel_normalisation(k, d) -> Measure:
+    """|int W dV - 1| (tol 1e-10) in dimension d."""
+    total = radial_quad(lambda r: SPHERE[d] * r ** (d - 1) * kernel_w(k, r, H, d), k, H)
+    return Measure(abs(total - 1.0), abs(total - 1.0) < 1e-10, "< 1e-10")
+
+
+def kernel_derivative_zero_mean(k) -> Measure:
+    """|int W' dr| over the line (tol 1e-10): W' is odd."""
+    half = radial_quad(lambda r: kernel_dw(k, r, H), k, H)
+    other = radial_quad(lambda r: kernel_dw(k, -r, H), k, H)  # the negative half-line
+    return Measure(abs(half + other), abs(half + other) < 1e-10, "< 1e-10")
+
+
+def kernel_derivative_integral(k) -> Measure:
+    """int_0^inf W' dr = -W(0): dtheta integrates to theta (tol 1e-10 relative)."""
+    half = radial_quad(lambda r: kernel_dw(k, r, H), k, H)
+    w0 = kernel_w(k, 0.0, H)
+    return Measure(abs(half + w0) / w0, abs(half + w0) < 1e-10 * w0, "< 1e-10 (relative to W(0))")
+
+
+def kernel_first_moment(k) -> Measure:
+    """int r W' dr = -1 in 1D (tol 1e-10): the SPH gradient of x is 1."""
+    first_moment = 2.0 * radial_quad(lambda r: r * kernel_dw(k, r, H), k, H)  # r W'(r) is even
+    return Measure(abs(first_moment + 1.0), abs(first_moment + 1.0) < 1e-10, "< 1e-10")
+
+
+def kernel_derivative_vs_fd(k) -> Measure:
+    """dtheta against central differences, tolerance 1e-6 relative to max|dtheta|.
+
+    The step's O(eps^2) error is ~1e-9; points within 1e-3 of a breakpoint are skipped.
+    """
+    eps = 1e-5
+    qs = np.linspace(0.0, k.support, 401)[1:-1]
+    qs = [q for q in qs if min(abs(q - b) for b in [0.0, *breakpoints(k, 1.0), k.support]) > 1e-3]
+    exact = np.array([k.dtheta(q) for q in qs])
+    fd = np.array([(k.theta(q + eps) - k.theta(q - eps)) / (2 * eps) for q in qs])
+    error = float(np.max(np.abs(fd - exact)) / np.max(np.abs(exact)))
+    return Measure(error, error < 1e-6, "< 1e-6 (relative to max|dtheta|)")
+
+
+def kernel_support(k) -> Measure:
+    """theta = dtheta = 0 exactly at and beyond the declared support."""
+    s = k.support
+    outside = [q for q in (s, s + 1e-12, s + 0.5, 2 * s, 1e6) if k.theta(q) != 0.0 or k.dtheta(q) != 0.0]
+    return Measure(f"{len(outside)} nonzero", not outside, "0 nonzero (q >= support)",
+                   f"nonzero at q = {outside}" if outside else "")
+
+
+def kernel_monotone(k) -> Measure:
+    """theta strictly decreasing on [0, support], theta(0) > 0."""
+    theta = np.array([k.theta(q) for q in np.linspace(0.0, k.support, 2001)])
+    steps = np.diff(theta)
+    ok = bool(np.all(steps < 0.0) and theta[0] > 0.0)
+    return Measure(float(steps.max()), ok, "max step < 0, theta(0) > 0")
+
+
+def kernel_compiled_matches_python(k) -> Measure:
+    """theta and dtheta compiled as the engine compiles them equal the Python ones (1e-15 relative)."""
+    from swebench.engine.codegen import jit_plugin
+
+    qs = [0.0, *np.linspace(0.0, k.support + 1.0, 997)[1:], *breakpoints(k, 1.0), k.support]
+    worst = 0.0
+    for f in (k.theta, k.dtheta):
+        compiled = jit_plugin(f)
+        py = np.array([f(float(q)) for q in qs])
+        nb = np.array([compiled(float(q)) for q in qs])
+        # assert_allclose(rtol=1e-15, atol=0): |nb - py| <= 1e-15 |py|, exact where py = 0.
+        excess = np.abs(nb - py) - 1e-15 * np.abs(py)
+        if np.any(excess > 0.0) or not np.all(np.isfinite(nb)):
+            return Measure(float(np.max(np.abs(nb - py))), False, "<= 1e-15 |value|",
+                           f"{f.__name__} differs at q = {qs[int(np.argmax(excess))]:g}")
+        worst = max(worst, float(np.max(np.abs(nb - py) / np.maximum(np.abs(py), 1e-300))))
+    return Measure(worst, True, "<= 1e-15 |value|")
+
+
+def kernel_battery(entry, registry) -> Iterator[Item]:
+    k = entry.obj
+    for d in sorted(k.normalisation):
+        yield Item(f"normalisation-{d}D", True, lambda d=d: kernel_normalisation(k, d))
+    yield Item("derivative-zero-mean", True, lambda: kernel_derivative_zero_mean(k))
+    yield Item("derivative-integral", True, lambda: kernel_derivative_integral(k))
+    yield Item("derivative-first-moment", True, lambda: kernel_first_moment(k))
+    yield Item("derivative-vs-fd", True, lambda: kernel_derivative_vs_fd(k))
+    yield Item("support", True, lambda: kernel_support(k))
+    yield Item("monotone", True, lambda: kernel_monotone(k))
+    yield Item("compiled-matches-python", True, lambda: kernel_compiled_matches_python(k))
+
+
