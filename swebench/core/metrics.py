@@ -5,6 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 
+#: The error columns of a run against an exact solution, as :func:`errors_against_exact` names them.
+ERROR_KEYS = tuple(f"{norm}_{var}" for var in ("q", "h") for norm in ("l1", "l2", "l2dx", "linf"))
+
+
 def norms(error: np.ndarray, volume: np.ndarray) -> dict[str, float]:
     """L1 (volume-weighted), L2 as in the talk (unweighted), sqrt(volume)-weighted L2, L-infinity.
 

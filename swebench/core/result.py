@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
 
 import numpy as np
+
+from swebench.core.metrics import ERROR_KEYS
 
 
 @dataclass
@@ -27,6 +31,10 @@ class RunResult:
     exact solution exists) and the mass balance; ``cost`` holds steps and wall times;
     ``diagnostics`` holds what the scheme noticed on the way (guard hits, X-bar outside the
     neighbour range, time-step reductions).
+
+    For a reader in Python: the final fields as ``x``, ``h``, ``q``, ``z``, the scene's exact
+    solution on them at ``t_reached`` as ``exact_h``, ``exact_q`` (None without one), the
+    error norms as ``errors`` and the study row as :meth:`row`.
     """
 
     config: dict
@@ -39,10 +47,63 @@ class RunResult:
     cost: dict = field(default_factory=dict)
     diagnostics: dict = field(default_factory=dict)
     fields: Fields | None = None
+    # The run's Scene (set by swebench.runner.run), whose exact solution exact_h/exact_q read.
+    scene: Any = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def x(self) -> np.ndarray | None:
+        """Positions of the real particles or cell centres (None if the run left no fields)."""
+        return None if self.fields is None else self.fields.x
+
+    @property
+    def h(self) -> np.ndarray | None:
+        """Final depth."""
+        return None if self.fields is None else self.fields.h
+
+    @property
+    def q(self) -> np.ndarray | None:
+        """Final discharge hu."""
+        return None if self.fields is None else self.fields.q
+
+    @property
+    def z(self) -> np.ndarray | None:
+        """Topography."""
+        return None if self.fields is None else self.fields.z
+
+    @property
+    def exact_h(self) -> np.ndarray | None:
+        """The exact depth at ``x`` and ``t_reached``; None where the scene has no exact solution."""
+        return None if self._exact is None else self._exact[0]
+
+    @property
+    def exact_q(self) -> np.ndarray | None:
+        """The exact discharge at ``x`` and ``t_reached``; None where the scene has no exact solution."""
+        return None if self._exact is None else self._exact[1]
+
+    @cached_property
+    def _exact(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if self.fields is None or getattr(self.scene, "exact", None) is None:
+            return None
+        x = self.fields.x
+        h, q = self.scene.exact(x, self.t_reached)
+        # An exact solution may return scalars for a constant state.
+        return np.asarray(h, dtype=float) * np.ones_like(x), np.asarray(q, dtype=float) * np.ones_like(x)
+
+    @property
+    def errors(self) -> dict:
+        """The error norms against the exact solution, named as in the study row (``l1_q``,
+        ``l2_q``, ``l2dx_q``, ``linf_q``, the same for h); empty without an exact solution."""
+        return {key: self.metrics[key] for key in ERROR_KEYS if key in self.metrics}
+
+    def row(self) -> dict:
+        """The flat study row of this run, as a study table holds it."""
+        row = self.record()
+        row.pop("_fields", None)  # the fields travel beside the row, not in it
+        return row
 
     def record(self) -> dict:
         """One flat row for the study table: every choice made, then the outcome."""

@@ -12,4 +12,6 @@ def run(config: RunConfig, registry, where: str = "run") -> RunResult:
     resolved = config.resolve(registry, where)
     scheme = registry.get("scheme", resolved.scheme).obj
     scene = registry.get("scene", resolved.scene).obj
-    return scheme.simulate(resolved, scene, registry)
+    result = scheme.simulate(resolved, scene, registry)
+    result.scene = scene  # for the exact solution on the final fields (RunResult.exact_h)
+    return result

@@ -46,7 +46,18 @@ class Study:
 def load_study(path: str | Path) -> Study:
     """Read and check a study file; every key and number is checked here, names later."""
     path = Path(path)
-    data = _read_toml(path)
+    return study_from_dict(_read_toml(path), path)
+
+
+def study_from_dict(data: dict, path: Path) -> Study:
+    """Check the content of a study file (tables as dicts, arrays as lists) and expand it.
+
+    ``path`` names the study in messages and anchors relative plugin paths: the file it was
+    read from, or a stand-in such as ``Path("<study dict>")`` (plugins relative to the
+    working directory).
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a study is a table of keys (a dict), got {type(data).__name__}")
     for key in data:
         if key not in TOP_LEVEL_KEYS:
             hint = (" (run keys belong in [defaults] or a [[sweep]])"
@@ -88,6 +99,17 @@ def load_study(path: str | Path) -> Study:
     return Study(name=name, description=description, path=path,
                  plugins=_plugin_specs(data.get("plugins", []), path),
                  runs=list(runs), where=list(runs.values()))
+
+
+def config_from_values(values: dict, where: str) -> RunConfig:
+    """One run's configuration from single values, checked as a study file's: the key
+    names and types, then the numbers."""
+    for key, value in values.items():
+        if isinstance(value, (list, tuple)):
+            raise ConfigError(f"{where}: {key} = {value!r} is a list; one run takes one value per key "
+                              "(a list is a sweep axis: run a study for several values)")
+    _check_table(values, where, allow_lists=False)
+    return RunConfig.from_dict(values, where)
 
 
 def _read_toml(path: Path) -> dict:
