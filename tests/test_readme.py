@@ -1,5 +1,6 @@
-"""The README's plugin example is a working plugin that passes the conformance battery, and
-every figure it shows is in the repository and drawn by docs/make_figures.py."""
+"""The README's plugin example is a working plugin that passes the conformance battery, its
+Python API example runs as printed, and every figure it shows is in the repository and drawn
+by docs/make_figures.py."""
 
 import re
 from pathlib import Path
@@ -19,6 +20,16 @@ def test_readme_flux_example_passes_the_battery(tmp_path):
     name = re.search(r'add_flux\("([^"]+)"', example).group(1)
     report = check(registry, "flux", name)
     assert report.ok, report.format()
+
+
+def test_readme_python_api_example_runs_as_printed():
+    section = README.read_text().split("\n## Python API\n", 1)[1].split("\n## ", 1)[0]
+    example = re.search(r"```python\n(.*?)```", section, flags=re.S).group(1)
+    namespace = {}
+    exec(compile(example, "README.md, Python API", "exec"), namespace)  # its asserts check the numbers
+    result, df = namespace["result"], namespace["df"]
+    assert (result.config["scene"], result.config["n"], result.x.shape) == ("goutal-sf", 200, (200,))
+    assert list(df["flux"]) == ["hll", "rusanov"] and (df["status"] == "ok").all()
 
 
 def test_readme_figures_are_committed_and_have_a_maker():
