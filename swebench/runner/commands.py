@@ -4,11 +4,13 @@ runs a study file uses."""
 
 from __future__ import annotations
 
+import argparse
+import math
 from dataclasses import replace
 from pathlib import Path
 
 from swebench.runner import options
-from swebench.runner.formats import columns, integer, plain, seconds, to_markdown
+from swebench.runner.formats import columns, integer, seconds, to_markdown
 
 
 def run_from_args(args):
@@ -45,32 +47,88 @@ def cmd_run(args) -> int:
 
 def configure_rerun(p) -> None:
     p.add_argument("run", metavar="RUN", help="a run folder results/<study>/runs/<key> or its config.json")
+    p.add_argument("--rtol", type=_tolerance, default=0.0, metavar="R",
+                   help="relative tolerance: numbers a, b agree when |a - b| <= R max(|a|, |b|) (default 0: "
+                        "exactly equal); every other value (text, true/false, empty) must be exactly equal")
 
 
 def cmd_rerun(args) -> int:
-    """Run one stored run again from its saved configuration and compare the outcomes."""
-    import json
+    """Run one stored run again from its saved configuration and compare every column of
+    the outcome with the stored row (timings and memory excepted); exit 1 if any differs."""
+    import logging
 
     from swebench.core.config import RunConfig
     from swebench.runner.run import run
-    from swebench.runner.store import load_description
+    from swebench.runner.store import ResultStore, as_stored, load_description, read_row, run_folder
 
-    description = load_description(args.run)
+    folder = run_folder(args.run)
+    description = load_description(folder)
+    problem = ResultStore(folder.parent).problem(folder.name)
+    if problem:
+        logging.getLogger("swebench.store").warning(
+            "stored run %s fails its check: %s; comparing with its result.json as it is", folder, problem)
     files = sorted({p["origin"][len("file "):] for p in description["plugins"].values()
-                    if p["origin"].startswith("file ")})
+                    if str(p.get("origin", "")).startswith("file ")})
     args.plugin = [*files, *args.plugin]
     registry, _ = options.registry_for(args)
-    config = RunConfig.from_dict(description["config"], where=str(args.run))
-    row = run(config, registry).record()
-    stored_path = Path(args.run if Path(args.run).is_dir() else Path(args.run).parent) / "result.json"
-    stored = json.loads(stored_path.read_text()) if stored_path.is_file() else {}
-    keys = ["status", "reason", "steps", "t_reached", "l2_q", "linf_q", "l2dx_q", "l2_h", "linf_h",
-            "mass_balance", "wall_loop"]
-    rows = [(k, plain(stored.get(k, "")), plain(row.get(k, ""))) for k in keys if k in row or k in stored]
-    print(columns(("quantity", "stored", "rerun"), rows))
-    same = all(stored.get(k) == row.get(k) for k in ("status", "steps", "l2_q", "linf_q") if k in stored)
-    print("\nidentical to the stored run" if same else "\nDIFFERS from the stored run")
-    return 0 if same or not stored else 1
+    config = RunConfig.from_dict(description["config"], where=str(folder / "config.json"))
+    record = run(config, registry).record()
+    record.pop("_fields", None)
+    rerun = as_stored(record)  # compared as it would be stored
+    stored = read_row(folder) or {}
+    compared = [c for c in dict.fromkeys([*stored, *rerun]) if _reproducible(c)]
+    differ = [c for c in compared if not _agree(stored.get(c, MISSING), rerun.get(c, MISSING), args.rtol)]
+    if differ:
+        print(columns(("column", "stored", "rerun"),
+                      [(c, _exact(stored.get(c, MISSING)), _exact(rerun.get(c, MISSING))) for c in differ]))
+        print(f"\nDIFFERS from the stored run: {len(differ)} of {len(compared)} columns "
+              f"({_tolerance_text(args.rtol)}; timings and memory are not compared)")
+        return 1
+    print(f"identical to the stored run: {len(compared)} columns "
+          f"({_tolerance_text(args.rtol)}; timings and memory are not compared)")
+    return 0
+
+
+# A column one side of a rerun comparison lacks.
+MISSING = object()
+
+
+def _reproducible(column: str) -> bool:
+    """Timings and memory change from run to run; the run key names the folder."""
+    return not (column == "run_key" or column.startswith(("wall", "ns_per_", "us_per_")) or column.endswith("_mb"))
+
+
+def _agree(stored, rerun, rtol: float) -> bool:
+    if _is_number(stored) and _is_number(rerun):
+        if math.isnan(stored) or math.isnan(rerun):
+            return math.isnan(stored) and math.isnan(rerun)
+        return stored == rerun or abs(stored - rerun) <= rtol * max(abs(stored), abs(rerun))
+    return type(stored) is type(rerun) and stored == rerun
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _exact(value) -> str:
+    """Every digit of a number (17 significant ones round-trip a double)."""
+    if value is MISSING:
+        return "(missing)"
+    return f"{value:.17g}" if isinstance(value, float) else repr(value)
+
+
+def _tolerance(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value >= 0 or math.isinf(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
+
+
+def _tolerance_text(rtol: float) -> str:
+    return "exact" if rtol == 0 else f"numbers within rtol = {rtol:g}"
 
 
 def summary(df):

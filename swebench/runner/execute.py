@@ -12,8 +12,8 @@ from typing import Callable, Sequence
 import pandas as pd
 
 from swebench.core.errors import ConfigError, SwebenchError
-from swebench.runner.store import ResultStore, describe, run_key
-from swebench.runner.study import Study
+from swebench.runner.store import ResultStore, column_order, describe, run_key
+from swebench.runner.study import Study, resolve_runs
 from swebench.runner.worker import failed_row, init_worker, run_in_worker, run_one
 
 # -- running -------------------------------------------------------------------------------
@@ -28,14 +28,15 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
     """Run every configuration of ``study``; one row per run, in run order.
 
     Every configuration is resolved against ``registry`` before the first run, so a bad
-    name fails at once. A run that raises (other than a :class:`SwebenchError`) becomes a
+    name fails at once; runs that resolve alike are run once. A run that raises (other than a :class:`SwebenchError`) becomes a
     failed row and the study goes on. With ``jobs > 1`` the runs go to worker processes,
     which rebuild the registry from ``plugins`` (default: the study's plugin list), since
     plugin modules loaded from files cannot be sent to another process.
 
-    With a ``store``, a run whose result is stored is not run again (unless ``force``),
-    and every finished run is stored as soon as it ends: an interrupted study loses only
-    the runs in flight.
+    With a ``store``, a run whose result is stored (and passes its check, with its fields if
+    they are asked for) is not run again (unless ``force``), and every finished run is
+    stored as soon as it ends: an interrupted study loses only the runs in flight. A store
+    that cannot be written is said once; the study goes on and returns every row.
 
     ``executor`` is ``"processes"`` (local worker processes, ``jobs`` of them), ``"serial"``
     or ``"dask"`` (a Dask distributed cluster at ``scheduler``, or a local cluster of
@@ -45,15 +46,14 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         raise ConfigError(f"jobs = {jobs!r}: the number of parallel jobs must be a positive integer")
     if executor not in EXECUTORS:
         raise ConfigError(f"executor {executor!r} is unknown; allowed: {', '.join(EXECUTORS)}")
-    wheres = study.where or [str(study.path)] * len(study.runs)
-    resolved = [config.resolve(registry, where) for config, where in zip(study.runs, wheres)]
+    runs, resolved, wheres = resolve_runs(study, registry)
     descriptions = [describe(full, registry) for full in resolved] if store is not None else []
     keys = [run_key(d) for d in descriptions]
     rows: list[dict | None] = [None] * len(resolved)
     if store is not None and not force:
         for i, key in enumerate(keys):
-            rows[i] = store.load(key)
-    todo = [(i, study.runs[i], resolved[i], wheres[i]) for i in range(len(resolved)) if rows[i] is None]
+            rows[i] = store.load(key, fields=resolved[i].save_fields)
+    todo = [(i, runs[i], resolved[i], wheres[i]) for i in range(len(resolved)) if rows[i] is None]
     bar = _progress(progress, len(resolved), len(resolved) - len(todo))
 
     def finish(i: int, row: dict) -> None:
@@ -83,7 +83,8 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         if row is not None and store is not None:
             row.setdefault("run_key", keys[i])
             row["label"] = resolved[i].label
-    return pd.DataFrame([row for row in rows if row is not None])
+    done = [row for row in rows if row is not None]
+    return pd.DataFrame(done, columns=column_order(done))
 
 
 def _run_parallel(todo, run_fn, jobs, specs, finish) -> None:

@@ -1,19 +1,40 @@
 """Results kept per run on disk, keyed by a hash of everything the run depends on.
 
-One folder per run, ``<root>/<key>/``, holding ``config.json`` (the resolved
-configuration, the plugins' origins and the versions: enough to rerun it) and
-``result.json`` (the study row). A study reruns only the runs whose folder is missing, so
-an interrupted study resumes where it stopped; ``force`` redoes them.
+One folder per run, ``<root>/<key>/``:
+
+- ``config.json``: the run's description (resolved configuration, the plugins' origins and
+  sources, the versions): enough to rerun it; ``<key>`` is its hash;
+- ``result.json``: the study row, its columns in table order;
+- ``fields.npz``: the final fields (x, h, q, z, volume), when they were asked for;
+- ``manifest.json``: the store schema the run was written with (:data:`SCHEMA`) and the
+  sha256 of every other file of the folder.
+
+A run counts as stored only if its folder passes :meth:`ResultStore.problem`: a manifest of
+this schema, every file it lists present with that checksum, a ``config.json`` that hashes
+to the folder's key and a ``result.json`` that is a complete row (every configuration and
+outcome column). Anything else (an edited number, a truncated or garbage file, a folder in
+place of a file, a file in place of the folder) is computed again, with one warning on the
+``swebench.store`` logger naming the folder, and replaced when the new run is stored. A run
+stored without fields counts as not stored when fields are asked for.
+
+A run is written into a fresh folder beside its place (``.<key>.<pid>.tmp``) and renamed
+into place once complete, so that no reader ever sees part of a run (``fields.npz``
+included) and a save that fails leaves the previous entry as it was. A store that cannot be
+written (a read-only folder, a full disk) says so once, with the path, and stores nothing
+more: the study goes on and its rows still reach the returned table and the CSV.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import io
 import json
+import logging
 import math
 import os
+import shutil
 import sys
-import functools
 from functools import lru_cache
 from pathlib import Path
 
@@ -21,12 +42,20 @@ import numba
 import numpy as np
 
 from swebench.core.version import __version__
-from swebench.core.config import PLUGIN_KEYS
+from swebench.core.config import PLUGIN_KEYS, RunConfig
 from swebench.core.errors import ConfigError
+from swebench.core.result import RunResult
 
 PACKAGE = Path(__file__).parents[1]  # the swebench package: every layer
 # Keys that name a run without changing what it computes.
 NOT_HASHED = ("label", "save_fields")
+# 1: config.json and result.json only (nothing to check them against); 2: with manifest.json.
+SCHEMA = 2
+MANIFEST = "manifest.json"
+FILES = ("config.json", "fields.npz", "result.json")
+# The columns every row has, in table order: the configuration, then the outcome.
+ROW_KEYS = tuple(RunResult(config=dict.fromkeys(RunConfig.keys()), status="ok").record())
+LOG = logging.getLogger("swebench.store")
 
 
 @lru_cache(maxsize=None)
@@ -71,32 +100,126 @@ def run_key(description: dict) -> str:
     return hashlib.sha256(json.dumps(hashed, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def column_order(rows: list[dict]) -> list[str]:
+    """The columns of a run table, in one order whether its rows were computed or loaded:
+    configuration and outcome, then cost and metrics as first met, then the scheme's
+    diagnostics, then the run key."""
+    seen = list(dict.fromkeys(key for row in rows for key in row))
+    rest = [key for key in seen if key not in ROW_KEYS and key != "run_key"]
+    return ([key for key in ROW_KEYS if key in seen]
+            + [key for key in rest if not key.startswith("diag_")]
+            + [key for key in rest if key.startswith("diag_")]
+            + (["run_key"] if "run_key" in seen else []))
+
+
+def as_stored(row: dict) -> dict:
+    """``row`` as ``result.json`` gives it back (NumPy scalars as Python numbers)."""
+    return json.loads(_json_bytes(row))
+
+
+class _Untrusted(Exception):
+    """A stored run that fails its check; the message says why."""
+
+
 class ResultStore:
     """Finished runs under ``root``, one folder per run key."""
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
+        self.unwritable = False  # set once a save failed: later runs are not stored
 
     def folder(self, key: str) -> Path:
         return self.root / key
 
-    def load(self, key: str) -> dict | None:
-        path = self.folder(key) / "result.json"
-        if not path.is_file():
+    def load(self, key: str, fields: bool = False) -> dict | None:
+        """The stored row of run ``key``, or None when the run must be computed: never
+        stored, stored without the ``fields`` asked for, or failing its check (warned)."""
+        if not os.path.lexists(self.folder(key)):
             return None
         try:
-            return json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
-            return None  # a damaged record is redone, not trusted
+            listed, row = self._verified(key)
+        except _Untrusted as exc:
+            LOG.warning("stored run %s is not used: %s; computing it again", self.folder(key), exc)
+            return None
+        return row if "fields.npz" in listed or not fields else None
 
-    def save(self, key: str, description: dict, row: dict, fields: dict | None = None) -> Path:
+    def problem(self, key: str) -> str | None:
+        """Why the stored run ``key`` cannot be trusted, or None if it passes its check."""
+        try:
+            self._verified(key)
+        except _Untrusted as exc:
+            return str(exc)
+        return None
+
+    def save(self, key: str, description: dict, row: dict, fields: dict | None = None) -> Path | None:
+        """Store a finished run, replacing the entry of ``key``; None (and one warning, the
+        first time) when the store cannot be written."""
+        if self.unwritable:
+            return None
+        try:
+            return self._write(key, description, row, fields)
+        except OSError as exc:
+            self.unwritable = True
+            where = exc.filename or self.root
+            LOG.warning("cannot store runs in %s (%s: %s); the study goes on without storing them",
+                        self.root, where, exc.strerror or exc)
+            return None
+
+    def _write(self, key, description, row, fields) -> Path:
+        self.root.mkdir(parents=True, exist_ok=True)
+        new = self.root / f".{key}.{os.getpid()}.tmp"
+        _remove(new)  # left by a process of the same id that was killed while saving
+        new.mkdir()
+        try:
+            sums = {"config.json": _write_file(new / "config.json", _json_bytes(description, sort_keys=True))}
+            if fields is not None:
+                sums["fields.npz"] = _write_file(new / "fields.npz", _npz_bytes(fields))
+            sums["result.json"] = _write_file(new / "result.json", _json_bytes(row))
+            _write_file(new / MANIFEST, _json_bytes({"schema": SCHEMA, "sha256": sums}, sort_keys=True))
+            _put_in_place(new, self.folder(key))
+        except BaseException:
+            _remove(new)
+            raise
+        return self.folder(key)
+
+    def _verified(self, key: str) -> tuple[dict, dict]:
+        """The files listed by the manifest of run ``key`` and its row, once all are checked."""
         folder = self.folder(key)
-        folder.mkdir(parents=True, exist_ok=True)
-        _write_json(folder / "config.json", description)
-        if fields is not None:
-            np.savez_compressed(folder / "fields.npz", **fields)
-        _write_json(folder / "result.json", row)  # written last: its presence means done
-        return folder
+        if not folder.is_dir():
+            raise _Untrusted("it is not a folder")
+        manifest = _read_json(folder / MANIFEST)
+        schema = manifest.get("schema") if isinstance(manifest, dict) else None
+        if schema != SCHEMA:
+            raise _Untrusted(f"it was written by store schema {schema!r}, this is schema {SCHEMA}")
+        listed = manifest.get("sha256")
+        if (not isinstance(listed, dict) or not {"config.json", "result.json"} <= set(listed)
+                or not set(listed) <= set(FILES)):
+            raise _Untrusted(f"{MANIFEST} does not list config.json and result.json (and only {', '.join(FILES)})")
+        for name, digest in listed.items():
+            if hashlib.sha256(_read_bytes(folder / name)).hexdigest() != digest:
+                raise _Untrusted(f"{name} does not match its checksum (it changed after it was stored)")
+        description = _read_json(folder / "config.json")
+        try:
+            own_key = run_key(description)
+        except (TypeError, KeyError, AttributeError):
+            own_key = None
+        if own_key != key:
+            raise _Untrusted("config.json does not describe this run (its hash is not the folder's name)")
+        row = _read_json(folder / "result.json")
+        if not isinstance(row, dict):
+            raise _Untrusted("result.json is not a row")
+        missing = [k for k in ROW_KEYS if k not in row]
+        if missing:
+            raise _Untrusted(f"result.json is not a complete row (no {', '.join(missing)})")
+        if row.get("run_key", key) != key:
+            raise _Untrusted(f"result.json is the row of run {row['run_key']!r}")
+        return listed, row
+
+
+def run_folder(path: str | Path) -> Path:
+    """The run folder named by ``path``: the folder itself or a file in it (its config.json)."""
+    path = Path(path)
+    return path.parent if path.is_file() else path
 
 
 def load_description(path: str | Path) -> dict:
@@ -104,18 +227,94 @@ def load_description(path: str | Path) -> dict:
     path = Path(path)
     if path.is_dir():
         path = path / "config.json"
+    if not path.exists():
+        raise ConfigError(f"{path}: no such run configuration (give a run folder or its config.json)")
     try:
-        return json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such run configuration (give a run folder or its config.json)") from None
-    except json.JSONDecodeError as exc:
+        description = _read_json(path)
+    except _Untrusted as exc:
         raise ConfigError(f"{path}: not a run configuration: {exc}") from None
+    config = description.get("config") if isinstance(description, dict) else None
+    plugins = description.get("plugins") if isinstance(description, dict) else None
+    if not isinstance(config, dict) or not isinstance(plugins, dict):
+        raise ConfigError(f"{path}: not a run configuration (a table with 'config' and 'plugins' is expected)")
+    return description
 
 
-def _write_json(path: Path, data) -> None:
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=_jsonable))
-    os.replace(tmp, path)
+def read_row(folder: str | Path) -> dict | None:
+    """The row stored in ``folder``'s result.json as it is (unchecked), or None."""
+    try:
+        row = _read_json(Path(folder) / "result.json")
+    except _Untrusted:
+        return None
+    return row if isinstance(row, dict) else None
+
+
+# -- files ---------------------------------------------------------------------------------
+
+def _read_bytes(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise _Untrusted(f"{path.name} is missing") from None
+    except IsADirectoryError:
+        raise _Untrusted(f"{path.name} is a folder, not a file") from None
+    except OSError as exc:
+        raise _Untrusted(f"{path.name} cannot be read ({exc.strerror or exc})") from None
+
+
+def _read_json(path: Path):
+    data = _read_bytes(path)
+    try:
+        return json.loads(data)
+    except (ValueError, RecursionError):  # not UTF-8, not JSON, or nested beyond reason
+        raise _Untrusted(f"{path.name} is not JSON") from None
+
+
+def _write_file(path: Path, data: bytes) -> str:
+    """Write ``data`` to ``path``; its sha256."""
+    with open(path, "wb") as f:
+        f.write(data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def _json_bytes(data, sort_keys: bool = False) -> bytes:
+    return json.dumps(data, indent=2, sort_keys=sort_keys, default=_jsonable).encode()
+
+
+def _npz_bytes(arrays: dict) -> bytes:
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    return buffer.getvalue()
+
+
+def _put_in_place(new: Path, place: Path) -> None:
+    """Rename the folder ``new`` to ``place``, first moving aside what is there (a rename
+    cannot replace a folder that has files in it)."""
+    old = None
+    if os.path.lexists(place):
+        old = place.with_name(f".{place.name}.{os.getpid()}.old")
+        _remove(old)
+        os.rename(place, old)
+    try:
+        os.rename(new, place)
+    except BaseException:
+        if old is not None:
+            os.rename(old, place)
+        raise
+    if old is not None:
+        _remove(old)
+
+
+def _remove(path: Path) -> None:
+    """Remove a file or folder if it is there, as far as possible (what stays is harmless:
+    a dot-name the store never reads, or an entry that then fails to be replaced)."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        try:
+            path.unlink(missing_ok=True)
+        except OSError:
+            pass
 
 
 def _jsonable(value):

@@ -2,7 +2,7 @@
 
 A study file looks like::
 
-    name = "paper_table"                  # required; also names the results CSV
+    name = "paper_table"                  # required; names the results folder and CSV
     description = "..."                   # optional
     plugins = ["path/to/myflux.py"]       # optional; paths are relative to the study file
     [defaults]                            # optional; RunConfig keys applied to every run
@@ -12,7 +12,9 @@ A study file looks like::
     scheme = "sph-wb"                     # a scalar is broadcast
 
 The runs are the union over the sweeps (first occurrence kept, in file order), each sweep
-laid over the defaults. Nothing in the file is evaluated.
+laid over the defaults; two runs are the same when they resolve alike (:func:`resolve_runs`,
+scheme defaults filled in). Nothing in the file is evaluated. Every problem of a file is
+reported at once, one line each.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import itertools
 import tomllib
 import typing
+import unicodedata
 from dataclasses import dataclass, field
 from difflib import get_close_matches
 from pathlib import Path
@@ -43,51 +46,96 @@ class Study:
 
 # -- loading -------------------------------------------------------------------------------
 
+# A study's name names its results folder and CSV: a plain file name.
+NAME_LIMIT = 100
+NAME_RULE = (f"it names the results folder and CSV, so it must be a plain file name: 1 to {NAME_LIMIT} "
+             "characters, no path separator (/ or \\), no control character, not '.' or '..'")
+# The required keys of a run, with stand-in values so that one value can be checked alone.
+PLACEHOLDERS = {"scene": "-", "scheme": "-", "n": 1}
+
+
 def load_study(path: str | Path) -> Study:
-    """Read and check a study file; every key and number is checked here, names later."""
+    """Read and check a study file; every key and number is checked here, names later.
+
+    Every problem of the file (each bad key, type or value of each table) is reported in
+    one ConfigError, one per line.
+    """
     path = Path(path)
     data = _read_toml(path)
+    top = f"{path} (top level)"
+    problems = []
     for key in data:
         if key not in TOP_LEVEL_KEYS:
             hint = (" (run keys belong in [defaults] or a [[sweep]])"
                     if key in RunConfig.keys() else _did_you_mean(key, TOP_LEVEL_KEYS))
-            raise ConfigError(f"{path} (top level): unknown key {key!r}; allowed top-level keys: "
-                              f"{', '.join(TOP_LEVEL_KEYS)}{hint}")
-
+            problems.append(f"{top}: unknown key {key!r}; allowed top-level keys: "
+                            f"{', '.join(TOP_LEVEL_KEYS)}{hint}")
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
-        raise ConfigError(f"{path} (top level): 'name' is required and must be a non-empty string")
-    if "/" in name or "\\" in name:
-        raise ConfigError(f"{path} (top level): name = {name!r} must not contain a path separator "
-                          "(it names the results file)")
+        problems.append(f"{top}: 'name' is required and must be a non-empty string")
+    elif _name_problem(name):
+        problems.append(f"{top}: name = {_shortened(name)!r} {_name_problem(name)}; {NAME_RULE}")
     description = data.get("description", "")
     if not isinstance(description, str):
-        raise ConfigError(f"{path} (top level): description must be a string")
+        problems.append(f"{top}: description must be a string")
+    plugins = _plugin_specs(data.get("plugins", []), path, problems)
 
     defaults = data.get("defaults", {})
     if not isinstance(defaults, dict):
-        raise ConfigError(f"{path}: 'defaults' must be a table, written [defaults]")
-    _check_table(defaults, f"{path} [defaults]", allow_lists=False)
-    # Placeholders for the required keys, so that a bad default is reported against [defaults].
-    RunConfig.from_dict({"scene": "-", "scheme": "-", "n": 1, **defaults}, f"{path} [defaults]")
+        problems.append(f"{path}: 'defaults' must be a table, written [defaults]")
+        defaults = {}
+    problems += _table_problems(defaults, f"{path} [defaults]", allow_lists=False)
 
     sweeps = data.get("sweep")
     if sweeps is None:
-        raise ConfigError(f"{path}: no runs; add at least one [[sweep]] table")
-    if not isinstance(sweeps, list) or not all(isinstance(s, dict) for s in sweeps):
-        raise ConfigError(f"{path}: 'sweep' must be an array of tables, written [[sweep]]")
+        problems.append(f"{path}: no runs; add at least one [[sweep]] table")
+    elif not isinstance(sweeps, list) or not all(isinstance(s, dict) for s in sweeps):
+        problems.append(f"{path}: 'sweep' must be an array of tables, written [[sweep]]")
+    elif not sweeps:
+        problems.append(f"{path}: sweep = [] is empty; add at least one [[sweep]] table")
+    else:
+        for number, sweep in enumerate(sweeps, start=1):
+            where = f"{path} [[sweep]] #{number}"
+            problems += _table_problems(sweep, where, allow_lists=True)
+            problems += [f"{where}: missing key {key!r}" for key in PLACEHOLDERS
+                         if key not in sweep and key not in defaults]
+    if problems:
+        raise ConfigError("\n".join(problems))
 
     runs: dict[RunConfig, str] = {}  # an insertion-ordered set: the union of the sweeps
     for number, sweep in enumerate(sweeps, start=1):
         where = f"{path} [[sweep]] #{number}"
-        _check_table(sweep, where, allow_lists=True)
         for values in _expand(sweep):
-            config = RunConfig.from_dict({**defaults, **values}, where)
-            runs.setdefault(config, where)
-
-    return Study(name=name, description=description, path=path,
-                 plugins=_plugin_specs(data.get("plugins", []), path),
+            runs.setdefault(RunConfig.from_dict({**defaults, **values}, where), where)
+    return Study(name=name, description=description, path=path, plugins=plugins,
                  runs=list(runs), where=list(runs.values()))
+
+
+def resolve_runs(study: Study, registry) -> tuple[list[RunConfig], list[RunConfig], list[str]]:
+    """The study's runs, their resolved configurations (defaults filled in, names checked)
+    and where each comes from, parallel lists; a run that resolves like an earlier one
+    (``flux = "hll"`` written out beside the scheme's default) is the same run: dropped."""
+    wheres = study.where or [str(study.path)] * len(study.runs)
+    first: dict[RunConfig, tuple[RunConfig, str]] = {}
+    for config, where in zip(study.runs, wheres):
+        first.setdefault(config.resolve(registry, where), (config, where))
+    return [config for config, _ in first.values()], list(first), [where for _, where in first.values()]
+
+
+def _name_problem(name: str) -> str | None:
+    if name in (".", ".."):
+        return "names a folder"
+    if len(name) > NAME_LIMIT:
+        return f"is {len(name)} characters long"
+    if "/" in name or "\\" in name:
+        return "contains a path separator"
+    if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in name):
+        return "contains a control character"
+    return None
+
+
+def _shortened(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _read_toml(path: Path) -> dict:
@@ -114,17 +162,18 @@ def _expand(sweep: dict) -> list[dict]:
     return [dict(zip(keys, combo)) for combo in itertools.product(*axes)]
 
 
-def _plugin_specs(plugins, path: Path) -> list[str]:
+def _plugin_specs(plugins, path: Path, problems: list[str]) -> list[str]:
     if not isinstance(plugins, list) or not all(isinstance(p, str) for p in plugins):
-        raise ConfigError(f"{path} (top level): plugins must be a list of plugin files or module names")
+        problems.append(f"{path} (top level): plugins must be a list of plugin files or module names")
+        return []
     specs = []
     for spec in plugins:
         if spec.endswith(".py") or "/" in spec or "\\" in spec:
             # Resolved now so that the study runs the same from any working directory.
             file = (path.parent / spec).resolve()
             if not file.is_file():
-                raise ConfigError(f"{path} (top level): plugins: file {spec!r} does not exist "
-                                  f"(looked for {str(file)!r}; paths are relative to the study file)")
+                problems.append(f"{path} (top level): plugins: file {spec!r} does not exist "
+                                f"(looked for {str(file)!r}; paths are relative to the study file)")
             spec = str(file)
         specs.append(spec)
     return specs
@@ -154,25 +203,35 @@ def _type_ok(value, expected: type) -> bool:
     return isinstance(value, expected)
 
 
-def _check_table(table: dict, where: str, allow_lists: bool) -> None:
+def _table_problems(table: dict, where: str, allow_lists: bool) -> list[str]:
+    """Every unknown key, wrong type and out-of-range value of one table, one line each."""
     types = _field_types()
+    problems = []
     for key, value in table.items():
         if key not in types:
-            raise ConfigError(f"{where}: unknown key {key!r}; allowed keys: {', '.join(RunConfig.keys())}"
-                              f"{_did_you_mean(key, types)}")
+            problems.append(f"{where}: unknown key {key!r}; allowed keys: {', '.join(RunConfig.keys())}"
+                            f"{_did_you_mean(key, types)}")
+            continue
         if isinstance(value, list):
             if not allow_lists:
-                raise ConfigError(f"{where}: {key} = {value!r} is a list; lists (sweep axes) belong "
-                                  "in a [[sweep]], [defaults] holds single values")
+                problems.append(f"{where}: {key} = {value!r} is a list; lists (sweep axes) belong "
+                                "in a [[sweep]], [defaults] holds single values")
+                continue
             if not value:
-                raise ConfigError(f"{where}: {key} = [] is empty; give at least one value")
+                problems.append(f"{where}: {key} = [] is empty; give at least one value")
             values = value
         else:
             values = [value]
         for v in values:
             if not _type_ok(v, types[key]):
-                raise ConfigError(f"{where}: {key} = {v!r} has the wrong type "
-                                  f"({type(v).__name__}); {key} must be {_TYPE_NAMES[types[key]]}")
+                problems.append(f"{where}: {key} = {v!r} has the wrong type "
+                                f"({type(v).__name__}); {key} must be {_TYPE_NAMES[types[key]]}")
+                continue
+            try:  # the value's range, alone: RunConfig checks each key independently
+                RunConfig(**{**PLACEHOLDERS, key: v}).check_numbers(where)
+            except ConfigError as exc:
+                problems.append(str(exc))
+    return problems
 
 
 def _did_you_mean(key: str, allowed) -> str:
