@@ -146,6 +146,7 @@ def test_plugin_paths_are_relative_to_the_study_file(tmp_path):
     ('name = "x"\n[[sweep]]\nscene = []\nscheme = "b"\nn = 10\n', ["scene = [] is empty"]),
     ('name = "x"\n[[sweep]]\nscheme = "b"\nn = 10\n', ["[[sweep]] #1", "missing key 'scene'"]),
     ('name = "x"\n', ["no runs"]),
+    ('name = "x"\nsweep = []\n', ["sweep = [] is empty", "at least one [[sweep]]"]),
     ('[[sweep]]\nscene = "a"\nscheme = "b"\nn = 1\n', ["'name' is required"]),
     ('name = "x"\n[[sweep]\n', ["invalid TOML", "line 2"]),
     ('name = "x"\nplugins = ["nothere.py"]\n[[sweep]]\nscene = "a"\nscheme = "b"\nn = 1\n',
@@ -159,6 +160,81 @@ def test_a_bad_study_file_says_where_and_what(tmp_path, text, expected):
     assert str(path) in message
     for part in expected:
         assert part in message
+
+
+SWEEP = '[[sweep]]\nscene = "goutal-tf"\nscheme = "sph-wb"\nn = 10\n'
+
+
+@pytest.mark.parametrize("name", [".", "..", "a/b", "../up", "a\\\\b", "a\\u0000b", "two\\nlines", "tab\\there",
+                                  "x" * 101])
+def test_a_study_name_must_be_a_plain_file_name(tmp_path, name):
+    path = write(tmp_path, f'name = "{name}"\n' + SWEEP)
+    with pytest.raises(ConfigError) as info:
+        load_study(path)
+    message = str(info.value)
+    assert message.startswith(f"{path} (top level): name = ")
+    assert "plain file name: 1 to 100 characters, no path separator (/ or \\), no control character" in message
+
+
+def test_a_name_of_100_characters_is_allowed(tmp_path):
+    assert load_study(write(tmp_path, f'name = "{"x" * 100}"\n' + SWEEP)).name == "x" * 100
+
+
+def test_swebench_run_writes_nothing_for_a_name_outside_the_results(tmp_path, capsys):
+    from swebench.cli.main import main
+
+    (tmp_path / "studies").mkdir()
+    path = write(tmp_path / "studies", 'name = ".."\n' + SWEEP)
+    code = main(["run", str(path), "--results", str(tmp_path / "results"), "-q", "--executor", "serial"])
+    assert code == 2 and "plain file name" in capsys.readouterr().err
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == ["studies", "studies/study.toml"]
+
+
+def test_every_problem_of_a_study_file_is_reported_at_once(tmp_path):
+    path = write(tmp_path, """
+        name = "x"
+        colour = "blue"
+        [defaults]
+        cfl = "fast"
+        nn = 3
+        [[sweep]]
+        scene = "goutal-tf"
+        scheme = "sph-wb"
+        n = [10, 0, 2.5]
+        [[sweep]]
+        scene = "goutal-tf"
+        n = 10
+        jitter = 0.7
+    """)
+    with pytest.raises(ConfigError) as info:
+        load_study(path)
+    lines = str(info.value).splitlines()
+    assert all(line.startswith(str(path)) for line in lines)
+    expected = ["(top level): unknown key 'colour'", "[defaults]: cfl = 'fast' has the wrong type",
+                "[defaults]: unknown key 'nn'", "[[sweep]] #1: n = 0 is invalid", "[[sweep]] #1: n = 2.5 has the wrong type",
+                "[[sweep]] #2: jitter = 0.7 is invalid", "[[sweep]] #2: missing key 'scheme'"]
+    assert len(lines) == len(expected)
+    for part in expected:
+        assert sum(part in line for line in lines) == 1, part
+
+
+def test_runs_that_resolve_alike_are_one_run(tmp_path):
+    study = load_study(write(tmp_path, """
+        name = "spelled"
+        [[sweep]]
+        scene = "goutal-tf"
+        scheme = "sph-wb"
+        n = 200
+        [[sweep]]
+        scene = ["goutal-tf", "goutal-tfs"]
+        scheme = "sph-wb"
+        n = 200
+        kernel = "cubic-spline"   # the scheme's default, written out
+    """))
+    assert len(study.runs) == 3  # different spellings
+    calls = []
+    df = run_study(study, fake_registry(), run_fn=lambda c, r: calls.append(c) or fake_run(c, r))
+    assert list(df["scene"]) == ["goutal-tf", "goutal-tfs"] and len(calls) == 2
 
 
 def test_a_missing_study_file(tmp_path):
