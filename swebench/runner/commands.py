@@ -45,6 +45,10 @@ def cmd_run(args) -> int:
     return 0
 
 
+# A column one side of a rerun comparison lacks.
+MISSING = object()
+
+
 def configure_rerun(p) -> None:
     p.add_argument("run", metavar="RUN", help="a run folder results/<study>/runs/<key> or its config.json")
     p.add_argument("--rtol", type=_tolerance, default=0.0, metavar="R",
@@ -67,8 +71,8 @@ def cmd_rerun(args) -> int:
     if problem:
         logging.getLogger("swebench.store").warning(
             "stored run %s fails its check: %s; comparing with its result.json as it is", folder, problem)
-    files = sorted({p["origin"][len("file "):] for p in description["plugins"].values()
-                    if str(p.get("origin", "")).startswith("file ")})
+    origins = [str(p.get("origin", "")) for p in description["plugins"].values() if isinstance(p, dict)]
+    files = sorted({origin[len("file "):] for origin in origins if origin.startswith("file ")})
     args.plugin = [*files, *args.plugin]
     registry, _ = options.registry_for(args)
     config = RunConfig.from_dict(description["config"], where=str(folder / "config.json"))
@@ -87,10 +91,6 @@ def cmd_rerun(args) -> int:
     print(f"identical to the stored run: {len(compared)} columns "
           f"({_tolerance_text(args.rtol)}; timings and memory are not compared)")
     return 0
-
-
-# A column one side of a rerun comparison lacks.
-MISSING = object()
 
 
 def _reproducible(column: str) -> bool:

@@ -28,8 +28,8 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
     """Run every configuration of ``study``; one row per run, in run order.
 
     Every configuration is resolved against ``registry`` before the first run, so a bad
-    name fails at once; runs that resolve alike are run once. A run that raises (other than a :class:`SwebenchError`) becomes a
-    failed row and the study goes on. With ``jobs > 1`` the runs go to worker processes,
+    name fails at once; runs that resolve alike are run once. A run that raises (other
+    than a :class:`SwebenchError`) becomes a failed row and the study goes on. With ``jobs > 1`` the runs go to worker processes,
     which rebuild the registry from ``plugins`` (default: the study's plugin list), since
     plugin modules loaded from files cannot be sent to another process.
 
