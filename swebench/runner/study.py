@@ -73,8 +73,8 @@ def load_study(path: str | Path) -> Study:
     name = data.get("name")
     if not isinstance(name, str) or not name.strip():
         problems.append(f"{top}: 'name' is required and must be a non-empty string")
-    elif _name_problem(name):
-        problems.append(f"{top}: name = {_shortened(name)!r} {_name_problem(name)}; {NAME_RULE}")
+    elif bad_name := _name_problem(name):
+        problems.append(f"{top}: name = {_shortened(name)!r} {bad_name}; {NAME_RULE}")
     description = data.get("description", "")
     if not isinstance(description, str):
         problems.append(f"{top}: description must be a string")
