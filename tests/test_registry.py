@@ -143,3 +143,72 @@ def test_bad_scenes_in_a_study_give_one_clear_message(tmp_path, scene, message):
                          text=True, cwd=tmp_path)
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert str(study) in out.stderr and "[[sweep]] #1" in out.stderr and message in out.stderr
+
+
+# -- an installed plugin that fails while registering is isolated -----------------------------------
+
+HALF_BROKEN = '''
+import swebench
+from swebench.plugins.fluxes import flux_hll
+
+
+def no_g(h_l, q_l, h_r, q_r):
+    """Forgot g."""
+    return 0.0, 0.0
+
+
+@swebench.hookimpl
+def swebench_register(registry):
+    registry.add_flux("half-good", flux_hll, positive=True, reference="a test fixture")
+    {failure}
+'''
+
+FAILURES = {
+    "wrong-signature": ('registry.add_flux("no-g", no_g, positive=True, reference="a test fixture")',
+                        "takes 4 arguments; a flux function takes 5"),
+    "raises": ('raise RuntimeError("the data file is missing")', "RuntimeError: the data file is missing"),
+}
+
+
+@pytest.fixture(params=sorted(FAILURES))
+def half_broken(request, tmp_path, monkeypatch):
+    """An installed plugin (entry point ``halfbroken``) that registers a flux, then fails."""
+    import importlib.metadata as md
+
+    code, error = FAILURES[request.param]
+    module = f"swebench_test_half_broken_{request.param.replace('-', '_')}"
+    (tmp_path / f"{module}.py").write_text(HALF_BROKEN.format(failure=code))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    real = md.entry_points
+    monkeypatch.setattr(md, "entry_points", lambda **kw: list(real(**kw)) + (
+        [md.EntryPoint(name="halfbroken", value=module, group="swebench.plugins")]
+        if kw.get("group") == "swebench.plugins" else []))
+    return module, error
+
+
+def test_a_plugin_failing_in_its_register_hook_is_isolated_and_rolled_back(half_broken):
+    module, error = half_broken
+    registry = load_registry()
+    assert [(b.name, b.origin.endswith(f"(entry point halfbroken = {module})")) for b in registry.broken] == [
+        ("halfbroken", True)]
+    assert error in registry.broken[0].error
+    assert "half-good" not in registry.names("flux") and "no-g" not in registry.names("flux")
+    assert "hll" in registry.names("flux") and "sph-wb" in registry.names("scheme")
+    with pytest.raises(PluginError, match=r"flux 'half-good' is unavailable: the plugin 'halfbroken'.*failed to load"):
+        registry.get("flux", "half-good")
+
+
+def test_only_a_study_that_uses_a_broken_plugin_fails(half_broken, tmp_path, capsys):
+    from swebench.cli.main import main
+
+    module, error = half_broken
+    assert main(["plugins", "--kind", "flux"]) == 0
+    out = capsys.readouterr().out
+    assert "broken plugins (1)" in out and f"halfbroken = {module}" in out and error in out
+    assert main(["show", "flux", "hll"]) == 0
+    study = tmp_path / "uses_it.toml"
+    study.write_text('name = "uses_it"\n[[sweep]]\nscene = "dam-break"\nscheme = "sph-wb"\nflux = "half-good"\nn = 10\n')
+    assert main(["run", str(study), "-q", "--no-store", "-o", str(tmp_path / "out.csv")]) == 2
+    message = capsys.readouterr().err
+    assert "flux 'half-good' is unavailable" in message and "'halfbroken'" in message and error in message
+    assert message.count("\n") == 1 and "Traceback" not in message

@@ -18,7 +18,7 @@ import inspect
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import pluggy
 
@@ -85,13 +85,24 @@ def _check_function(kind: str, name: str, func: Callable, nargs: int) -> None:
         )
 
 
+class BrokenPlugin(NamedTuple):
+    """An installed plugin that failed to import or register (``registry.broken``)."""
+
+    name: str  # the entry point's name
+    origin: str  # its distribution and entry point
+    error: str
+
+
 class Registry:
     """All registered plugins, by kind and name. Plugins call the ``add_*`` methods."""
 
     def __init__(self) -> None:
         self._entries: dict[str, dict[str, Entry]] = {kind: {} for kind in KINDS}
         self.origin = "unknown"
-        self.broken: list[tuple[str, str, str]] = []  # (plugin name, origin, error)
+        self.broken: list[BrokenPlugin] = []
+        # (kind, name) a broken plugin registered or tried to, rolled back: what it would have provided.
+        self._lost: dict[tuple[str, str], BrokenPlugin] = {}
+        self._attempted: list[tuple[str, str]] = []  # (kind, name) of the plugin registering now
 
     # -- adding ------------------------------------------------------------------------
     def _add(self, kind, name, obj, summary, reference, properties, doc) -> Entry:
@@ -119,6 +130,7 @@ class Registry:
         compiled by the engine); ``support`` is the radius in units of h beyond which
         theta vanishes; ``normalisation`` maps the dimension d to C_d.
         """
+        self._attempt("kernel", name)
         _check_function("kernel", name, theta, 1)
         _check_function("kernel", name, dtheta, 1)
         if not (isinstance(support, (int, float)) and support > 0):
@@ -136,6 +148,7 @@ class Registry:
         well-balanced schemes, U = (h, hu) otherwise. ``positive`` declares whether the flux
         keeps the depth non-negative under the CFL condition (checked by the tests).
         """
+        self._attempt("flux", name)
         _check_function("flux", name, func, 5)
         return self._add("flux", name, func, summary, reference,
                          {"positive": bool(positive), **properties}, func.__doc__)
@@ -149,6 +162,7 @@ class Registry:
         x_tilde_i) -> xbar_i``, the point average X-bar of the source term, from the moments
         N_i, D_i of spec section 4, s_i = sum_j w_j W'_ij and scale_i = sum_j w_j |W'_ij|.
         """
+        self._attempt("average", name)
         if role not in AVERAGE_ROLES:
             raise PluginError(f"average {name!r}: role must be one of {AVERAGE_ROLES}, got {role!r}")
         _check_function("average", name, func, 5)
@@ -166,6 +180,7 @@ class Registry:
         topographies. ``variables`` is ``"HX"`` (fluxes on W = (H, Hu), X weights) or
         ``"hq"`` (fluxes on U = (h, hu), no X weights: the textbook scheme).
         """
+        self._attempt("source", name)
         if discretisation not in SOURCE_DISCRETISATIONS:
             raise PluginError(f"source {name!r}: discretisation must be one of "
                               f"{SOURCE_DISCRETISATIONS}, got {discretisation!r}")
@@ -180,6 +195,7 @@ class Registry:
         """Register a scene (a :class:`swebench.Scene`)."""
         from swebench.core.scene import Scene
 
+        self._attempt("scene", getattr(scene, "name", None))
         if not isinstance(scene, Scene):
             raise PluginError(f"add_scene from {self.origin}: expected a swebench.Scene, "
                               f"got {type(scene).__name__}")
@@ -192,11 +208,40 @@ class Registry:
         """Register a scheme (a :class:`swebench.Scheme`)."""
         from swebench.core.scheme import Scheme
 
+        self._attempt("scheme", getattr(scheme, "name", None))
         if not isinstance(scheme, Scheme):
             raise PluginError(f"add_scheme from {self.origin}: expected a swebench.Scheme")
         props = {"discretisation": scheme.discretisation, "defaults": dict(scheme.defaults), **properties}
         return self._add("scheme", scheme.name, scheme, summary or scheme.summary, reference,
                          props, scheme.__doc__)
+
+    def _attempt(self, kind: str, name) -> None:
+        if isinstance(name, str):
+            self._attempted.append((kind, name))
+
+    # -- isolating a plugin ------------------------------------------------------------
+    def register_isolated(self, hook: Callable, origin: str) -> None:
+        """Call a plugin's ``swebench_register`` hook; if it raises, undo every entry it added
+        (no half-registered plugin) and re-raise. What it added or tried to add is remembered,
+        so that :meth:`mark_broken` can name the plugin when one of those names is asked for."""
+        before = {kind: dict(table) for kind, table in self._entries.items()}
+        self.origin, self._attempted = origin, []
+        try:
+            hook(registry=self)
+        except BaseException:
+            self._entries = before
+            raise
+        finally:
+            self.origin = "unknown"
+        self._attempted = []  # registered: nothing is lost
+
+    def mark_broken(self, name: str, origin: str, error: str) -> None:
+        """Record an installed plugin that failed, with the names it tried to register."""
+        broken = BrokenPlugin(name, origin, error)
+        self.broken.append(broken)
+        for key in self._attempted:
+            self._lost.setdefault(key, broken)
+        self._attempted = []
 
     # -- looking up --------------------------------------------------------------------
     def _kind(self, kind: str) -> dict[str, Entry]:
@@ -216,9 +261,13 @@ class Registry:
         table = self._kind(kind)
         if name in table:
             return table[name]
+        at = f"{where}: " if where else ""
+        lost = self._lost.get((kind, name))
+        if lost is not None:
+            raise PluginError(f"{at}{kind} {name!r} is unavailable: the plugin {lost.name!r} that provides it "
+                              f"({lost.origin}) failed to load: {lost.error}. See `swebench plugins`.")
         close = difflib.get_close_matches(str(name), list(table), n=1)
         hint = f" Did you mean {close[0]!r}?" if close else ""
-        at = f"{where}: " if where else ""
         raise PluginError(f"{at}unknown {kind} {name!r}. Available: {', '.join(sorted(table)) or 'none'}.{hint}")
 
 
@@ -263,6 +312,7 @@ def import_plugin(spec: str):
 
 
 def _entry_point_modules():
+    """(entry point name, origin, module or None, import error or None) of every installed plugin."""
     for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
         dist = ep.dist.name if ep.dist is not None else "unknown distribution"
         origin = f"{dist} (entry point {ep.name} = {ep.value})"
@@ -275,25 +325,27 @@ def _entry_point_modules():
 def load_registry(plugins: tuple[str, ...] | list[str] = (), entry_points: bool = True) -> Registry:
     """Build a registry from installed entry points plus the named plugin files or modules.
 
-    A plugin that fails to import or register is recorded in ``registry.broken`` when it came
-    from an entry point; a plugin the user named explicitly raises :class:`PluginError`.
+    An installed plugin (entry point) that fails to import or register is isolated: whatever
+    it registered is rolled back, it is recorded in ``registry.broken``, and the others load.
+    A plugin the user named explicitly (``--plugin``, a study's ``plugins``) raises
+    :class:`PluginError`: that is the user's own file, and a study needs it.
     """
     pm = pluggy.PluginManager("swebench")
     pm.add_hookspecs(hookspecs)
     registry = Registry()
-    sources: list[tuple[object, str, bool]] = []  # (module, origin, explicit)
+    sources: list[tuple[str, object, str, bool]] = []  # (name, module, origin, explicit)
     if entry_points:
         for name, origin, module, error in _entry_point_modules():
             if error is not None:
-                registry.broken.append((name, origin, error))
+                registry.mark_broken(name, origin, error)
             else:
-                sources.append((module, origin, False))
+                sources.append((name, module, origin, False))
     for spec in plugins:
         module = import_plugin(spec)
         origin = f"file {module.__file__}" if spec.endswith(".py") else f"module {spec}"
-        sources.append((module, origin, True))
+        sources.append((spec, module, origin, True))
 
-    for module, origin, explicit in sources:
+    for name, module, origin, explicit in sources:
         if pm.is_registered(module):
             continue
         try:
@@ -301,22 +353,19 @@ def load_registry(plugins: tuple[str, ...] | list[str] = (), entry_points: bool 
         except Exception as exc:
             if explicit:
                 raise PluginError(f"plugin {origin} has an invalid hook: {exc}") from exc
-            registry.broken.append((getattr(module, "__name__", "?"), origin, str(exc)))
+            registry.mark_broken(name, origin, str(exc))
             continue
         hook = getattr(module, "swebench_register", None)
         if hook is None:
             if explicit:
                 raise PluginError(f"plugin {origin} defines no swebench_register(registry) hook")
             continue
-        registry.origin = origin
         try:
-            hook(registry=registry)
-        except PluginError:
-            raise
+            registry.register_isolated(hook, origin)
         except Exception as exc:
+            if explicit and isinstance(exc, PluginError):
+                raise
             if explicit:
                 raise PluginError(f"plugin {origin} failed to register: {type(exc).__name__}: {exc}") from exc
-            registry.broken.append((getattr(module, "__name__", "?"), origin, f"{type(exc).__name__}: {exc}"))
-        finally:
-            registry.origin = "unknown"
+            registry.mark_broken(name, origin, f"{type(exc).__name__}: {exc}")
     return registry
