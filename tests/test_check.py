@@ -312,3 +312,21 @@ def test_pair_average_range_catches_an_average_outside_its_pair():
     assert pair_average_range(lambda f_h, x_l, H_l, x_r, H_r: (x_l if f_h > 0 else x_r, H_l if f_h > 0 else H_r)).ok
     extrapolating = pair_average_range(lambda f_h, x_l, H_l, x_r, H_r: (1.5 * x_l - 0.5 * x_r, H_l))
     assert not extrapolating.ok and "X = (" in extrapolating.detail
+
+
+# -- progress ----------------------------------------------------------------------------------------
+
+def test_check_prints_one_progress_line_per_check_and_q_silences_it(capsys):
+    from swebench.cli.main import main
+
+    assert main(["check", "kernel", "gaussian"]) == 0
+    captured = capsys.readouterr()
+    report = check(BUILTIN, "kernel", "gaussian")
+    lines = captured.err.splitlines()
+    assert len(lines) == len(report.checks)
+    for i, (line, c) in enumerate(zip(lines, report.checks), 1):
+        assert re.fullmatch(rf"swebench check: \[ ?{i}/{len(report.checks)}\] {re.escape(c.name)}: "
+                            rf"{c.outcome} \(\d+\.\d s\)", line), line
+    assert captured.out.rstrip().endswith("all declared properties hold")
+    assert main(["check", "kernel", "gaussian", "-q"]) == 0
+    assert capsys.readouterr().err == ""

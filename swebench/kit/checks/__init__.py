@@ -17,6 +17,10 @@ check is not run through the engine: its runs would only repeat the failure, slo
 
 from __future__ import annotations
 
+import sys
+import time
+from typing import Callable
+
 from swebench.core.errors import PluginError
 from swebench.core.registry import KINDS
 from swebench.kit.checks.average import average_battery, pair_average_range
@@ -34,19 +38,33 @@ BATTERIES = {"flux": flux_battery, "kernel": kernel_battery, "average": average_
              "source": source_battery, "scene": scene_battery, "scheme": scheme_battery}
 
 
-def check(registry, kind: str, name: str) -> Report:
-    """Run the battery of ``kind`` on the registered plugin ``name``."""
+def check(registry, kind: str, name: str, progress: Callable[[int, int, Check, float], None] | None = None) -> Report:
+    """Run the battery of ``kind`` on the registered plugin ``name``.
+
+    ``progress(i, total, check, seconds)`` is called as each check finishes (the batteries
+    that run the engine take a minute: the command line shows them one by one)."""
     if kind not in BATTERIES:
         raise PluginError(f"unknown plugin kind {kind!r}; kinds are: {', '.join(KINDS)}")
     entry = registry.get(kind, name)
     report = Report(kind, name, entry.origin, dict(entry.properties))
-    for item in BATTERIES[kind](entry, registry):
+    items = list(BATTERIES[kind](entry, registry))
+    for i, item in enumerate(items, 1):
+        start = time.perf_counter()
         if item.engine and any(c.declared and c.outcome == FAILED for c in report.checks):
             report.checks.append(Check(item.name, SKIPPED, "", "", item.declared,
                                        "not run: a pointwise contract check failed"))
-            continue
-        report.checks.append(_evaluate(item))
+        else:
+            report.checks.append(_evaluate(item))
+        if progress is not None:
+            progress(i, len(items), report.checks[-1], time.perf_counter() - start)
     return report
+
+
+def print_progress(i: int, total: int, done: Check, seconds: float) -> None:
+    """One line on stderr per finished check."""
+    width = len(str(total))
+    print(f"swebench check: [{i:{width}}/{total}] {done.name}: {done.outcome} ({seconds:.1f} s)",
+          file=sys.stderr, flush=True)
 
 
 # -- command line --------------------------------------------------------------------------------
@@ -55,6 +73,7 @@ def configure_parser(p) -> None:
     """The arguments of ``swebench check`` (the CLI adds --plugin itself)."""
     p.add_argument("kind", choices=KINDS, metavar="KIND", help=f"one of {', '.join(KINDS)}")
     p.add_argument("name", metavar="NAME", help="the registered name of the plugin to check")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines (one per check, on stderr)")
 
 
 def cmd_check(args) -> int:
@@ -69,6 +88,7 @@ def cmd_check(args) -> int:
             broken = "; ".join(f"{name} from {origin}: {error}" for name, origin, error in registry.broken)
             raise PluginError(f"{exc} (plugins that failed to load: {broken})") from None
         raise
-    report = check(registry, args.kind, args.name)
+    quiet = getattr(args, "quiet", False)
+    report = check(registry, args.kind, args.name, progress=None if quiet else print_progress)
     print(report.format())
     return 0 if report.ok else 1
