@@ -123,3 +123,20 @@ def test_short_dam_break_converges(entry, h_r):
 def test_compiled_matches_python(entry):
     """The flux compiled as the engine does gives the Python values (relative tol 1e-14)."""
     assert_holds(checks.flux_compiled_matches_python(entry.obj))
+
+
+def left_upwind(h_l, q_l, h_r, q_r, g):
+    """The physical flux of the left state alone: (0, 0) when that side is dry."""
+    return (q_l, q_l * q_l / h_l + 0.5 * g * h_l * h_l) if h_l > 1e-12 else (0.0, 0.0)
+
+
+def test_flux_errors_are_relative_to_the_flux_scale_of_the_states():
+    """A flux that is (0, 0) on one side of the mirror is O(1) wrong, not 1e+300 times."""
+    mirror = checks.flux_mirror_symmetry(left_upwind)
+    assert not mirror.ok and 0.1 < mirror.value <= 2.0, (mirror.value, mirror.detail)
+    # S: the largest of |q|, |q u + g h^2 / 2| and (|u| + c) h over the wet sides; 0 for two dry states.
+    assert checks.flux_scale(1.0, 0.0, 0.0, 0.0, g=4.0) == 2.0  # c h = 2 > g h^2 / 2 = 2: a tie
+    assert checks.flux_scale(1e-4, 0.0, 0.0, 0.0, g=1.0) == pytest.approx(1e-6)  # c h dominates
+    assert checks.flux_scale(2.0, 6.0, 0.0, 7.0, g=1.0) == 20.0  # q u + g h^2 / 2; a dry side counts 0
+    assert checks.flux_scale(0.0, 0.0, 1e-13, 0.0) == 0.0
+    assert checks.flux_error(3e-3, 0.0) == 3e-3 and checks.flux_error(3e-3, 1e-2) == pytest.approx(0.3)

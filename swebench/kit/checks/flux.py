@@ -29,6 +29,24 @@ def physical_flux(h, q, g=G):
     return q, q * q / h + 0.5 * g * h * h
 
 
+def flux_scale(h_l, q_l, h_r, q_r, g=G) -> float:
+    """The size S of a numerical flux between two states: over both wet sides, the largest of
+    |q|, |q u + g h^2 / 2| (the physical flux) and (|u| + c) h (its upwinding term, which
+    dominates in shallow water). A dry side (h <= DRY) carries no flux: two dry states give 0."""
+    scale = 0.0
+    for h, q in ((h_l, q_l), (h_r, q_r)):
+        if h > DRY:
+            u = q / h
+            scale = max(scale, abs(q), abs(q * u + 0.5 * g * h * h), (abs(u) + math.sqrt(g * h)) * h)
+    return scale
+
+
+def flux_error(difference: float, scale: float) -> float:
+    """A flux difference relative to the scale S of :func:`flux_scale`; absolute where S = 0
+    (both states dry), since nothing sets a scale there and the exact flux is 0."""
+    return difference / scale if scale > 0.0 else difference
+
+
 def random_state(rng, dry_fraction=0.2):
     """A random (h, q) with h in [0, 5] (exactly 0 with probability dry_fraction), |u| <= 8."""
     if rng.random() < dry_fraction:
@@ -55,14 +73,14 @@ def _consistency_error(flux, states) -> Measure:
     for h, q in states:
         f_h, f_q = flux(h, q, h, q, G)
         e_h, e_q = physical_flux(h, q)
-        error = _worst([abs(f_h - e_h), abs(f_q - e_q)]) / max(abs(e_h), abs(e_q))
+        error = flux_error(_worst([abs(f_h - e_h), abs(f_q - e_q)]), flux_scale(h, q, h, q))
         if not error <= worst:
             worst, where = error, f"worst at (h, q) = ({h:g}, {q:g}): F = ({f_h:.17g}, {f_q:.17g})"
     return _at_most(worst, 1e-13, where)
 
 
 def flux_consistency(flux) -> Measure:
-    """F(U, U) = F(U) on wet states, relative to the flux's magnitude (tol 1e-13)."""
+    """F(U, U) = F(U) on wet states, relative to the flux scale S (tol 1e-13)."""
     return _consistency_error(flux, WET)
 
 
@@ -72,7 +90,8 @@ def flux_sonic_consistency(flux) -> Measure:
 
 
 def flux_mirror_symmetry(flux) -> Measure:
-    """F_h(h_r, -q_r, h_l, -q_l) = -F_h and F_q(...) = F_q on 2000 random pairs (tol 1e-12)."""
+    """F_h(h_r, -q_r, h_l, -q_l) = -F_h and F_q(...) = F_q on 2000 random pairs (tol 1e-12
+    relative to the flux scale S of the pair)."""
     rng = random.Random(12345)
     worst, where = 0.0, ""
     for _ in range(2000):
@@ -80,8 +99,7 @@ def flux_mirror_symmetry(flux) -> Measure:
         h_r, q_r = random_state(rng)
         f_h, f_q = flux(h_l, q_l, h_r, q_r, G)
         m_h, m_q = flux(h_r, -q_r, h_l, -q_l, G)
-        scale = max(abs(f_h), abs(f_q), 1e-300)
-        error = _worst([abs(m_h + f_h), abs(m_q - f_q)]) / scale
+        error = flux_error(_worst([abs(m_h + f_h), abs(m_q - f_q)]), flux_scale(h_l, q_l, h_r, q_r))
         if not error <= worst:
             worst, where = error, f"worst at U_l = ({h_l:g}, {q_l:g}), U_r = ({h_r:g}, {q_r:g})"
     return _at_most(worst, 1e-12, where)
@@ -273,7 +291,8 @@ def flux_dam_break_convergence(flux, h_r=1.0) -> Measure:
 
 
 def flux_compiled_matches_python(flux) -> Measure:
-    """The flux compiled as the engine compiles it gives the Python values (relative 1e-14)."""
+    """The flux compiled as the engine compiles it gives the Python values (1e-14 relative to
+    the flux scale S of the pair)."""
     from swebench.engine.codegen import jit_plugin
 
     compiled = jit_plugin(flux)
@@ -285,8 +304,8 @@ def flux_compiled_matches_python(flux) -> Measure:
     for (h_l, q_l), (h_r, q_r) in pairs:
         py = flux(h_l, q_l, h_r, q_r, G)
         nb = compiled(h_l, q_l, h_r, q_r, G)
-        scale = max(abs(py[0]), abs(py[1]), 1e-300)
-        worst = max(worst, _worst([abs(nb[0] - py[0]), abs(nb[1] - py[1])]) / scale)
+        worst = max(worst, flux_error(_worst([abs(nb[0] - py[0]), abs(nb[1] - py[1])]),
+                                      flux_scale(h_l, q_l, h_r, q_r)))
     return _at_most(worst, 1e-14)
 
 
