@@ -115,3 +115,42 @@ def test_nearest_neighbour_limit(name, factor):
         assert W(k, 2 * dx, dx) == 0.0  # only the nearest neighbours are reached
         value = 2 * dx * abs(dW(k, dx, dx))
         assert abs(value * dx / factor - 1.0) < 1e-14
+
+
+# -- the first moment on a lattice and what it does to a moving wave --------------------------------
+
+@pytest.mark.parametrize("name, m1", [("cubic-spline", 1.0), ("quintic-spline", 1.0),
+                                      ("wendland-talk", 15.0 / 16.0), ("wendland-c2-1d", 15.0 / 16.0)])
+def test_lattice_first_moment_at_h_equal_dx(name, m1):
+    """M1 = Σ_j ω_j (x_j - x_i) W'_ij at h = Δx: 1 for the splines, 15/16 for the Wendland profiles."""
+    measure = checks.kernel_lattice_first_moment(BY_NAME[name].obj)
+    assert abs(measure.value - abs(m1 - 1.0)) < 1e-14
+    assert measure.ok == (m1 == 1.0)
+    assert f"M1 = {m1:.6g}" in measure.detail and "renormalise = true" in measure.detail
+
+
+def test_a_first_moment_defect_stalls_the_dam_break_and_renormalisation_cures_it():
+    """sph-wb, dam-break, h = Δx, N = 100 ... 800: the cubic spline converges (EOC ~0.8), the
+    talk's Wendland profile stalls at L1 ~0.067 (EOC < 0.1); renormalised, it converges like the
+    cubic spline (with only the nearest neighbours in reach, the two are then the same scheme)."""
+    cubic = checks.kernel_dam_break_errors(reg, "cubic-spline")
+    wendland = checks.kernel_dam_break_errors(reg, "wendland-talk")
+    renormalised = checks.kernel_dam_break_errors(reg, "wendland-talk", renormalise=True)
+    assert checks.kernel_dam_break_eoc(cubic).ok and float(checks.kernel_dam_break_eoc(cubic).value) > 0.75
+    eoc = checks.kernel_dam_break_eoc(wendland)
+    assert not eoc.ok and float(eoc.value) < 0.1 and 0.06 < wendland[-1] < 0.07, wendland
+    assert "the error stalls" in eoc.detail
+    assert float(checks.kernel_dam_break_eoc(renormalised).value) > 0.75
+    assert renormalised == pytest.approx(cubic, rel=1e-10)
+    assert checks.kernel_dam_break(wendland).ok and not checks.kernel_dam_break([0.2, 0.1, 0.05, 0.03]).ok
+
+
+def test_the_battery_reports_the_defect_as_a_measurement(registry):
+    report = checks.check(registry, "kernel", "wendland-talk")
+    assert report.ok, report.format()
+    moment, eoc = report["lattice-first-moment"], report["dam-break-eoc[sph-wb, h = dx]"]
+    assert moment.outcome == eoc.outcome == checks.NOT_DECLARED
+    assert abs(moment.measured - 1.0 / 16.0) < 1e-14 and float(eoc.measured) < 0.1
+    assert report["dam-break[sph-wb, h = dx]"].outcome == checks.PASSED
+    text = report.format()
+    assert "lattice-first-moment: M1 != 1" in text and "renormalise = true" in text

@@ -1,5 +1,6 @@
 """The battery of SPH kernels: normalisation per dimension, the derivative's moments and
-finite differences, support, monotonicity, compiled against Python."""
+finite differences, support, monotonicity, compiled against Python; then the first moment
+on a lattice and a dam-break convergence run with the hybrid scheme at h = Δx."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from typing import Iterator
 
 import numpy as np
 
-from swebench.kit.checks.report import (CheckFailed, Item, Measure)
+from swebench.kit.checks.report import (REFERENCE_SCHEMES, CheckFailed, Item, Measure)
+from swebench.kit.checks.runs import _run
 
 
 SPHERE = {1: 2.0, 2: 2.0 * math.pi, 3: 4.0 * math.pi}  # measure of the unit (d-1)-sphere
@@ -117,6 +119,68 @@ def kernel_compiled_matches_python(k) -> Measure:
     return Measure(worst, True, "<= 1e-15 |value|")
 
 
+#: h / Δx of the lattice checks: the hybrid scheme's default, where the defect is largest.
+LATTICE_H_RATIO = 1.0
+#: The dam-break sizes of the convergence check (a few seconds with the compiled loop).
+DAM_BREAK_SIZES = (100, 200, 400, 800)
+MOMENT_NOTE = ("M1 != 1: on a uniform lattice the SPH derivative of x is M1, not 1, and the error of "
+               "moving waves levels off instead of converging (see dam-break-eoc); the run option "
+               "renormalise = true divides each particle's kernel weights by B_i = M1 and cures it on lattices")
+
+
+def kernel_lattice_first_moment(k, ratio=LATTICE_H_RATIO) -> Measure:
+    """|M1 - 1| at a particle of a uniform 1D lattice with h = ratio Δx (tol 1e-12), where
+    M1 = Σ_j ω_j (x_j - x_i) W'_ij and W'_ij = ∂W(x_i - x_j)/∂x_i (> 0 for x_j > x_i).
+
+    The continuous moment (derivative-first-moment) is exactly -1 for every normalised
+    kernel; the lattice sum is 1 for the cubic and quintic splines at integer h / Δx, and
+    15/16 for the Wendland profiles at h = Δx."""
+    dx = 1.0
+    h = ratio * dx
+    reach = math.ceil(k.support * ratio) + 1
+    offsets = np.arange(-reach, reach + 1) * dx  # x_j - x_i
+    m1 = dx * math.fsum(o * kernel_dw(k, -o, h) for o in offsets)
+    defect = abs(m1 - 1.0)
+    return Measure(defect, defect <= 1e-12, f"<= 1e-12 (h = {ratio:g} dx)", f"{MOMENT_NOTE} (M1 = {m1:.6g})")
+
+
+def kernel_dam_break_errors(registry, kernel, sizes=DAM_BREAK_SIZES, **config) -> list[float]:
+    """L1 depth errors of the dam-break scene (Stoker) with sph-wb, the kernel and h = Δx."""
+    return [_run(registry, scene="dam-break", scheme=REFERENCE_SCHEMES["particles"], n=n, kernel=kernel,
+                 h_ratio=LATTICE_H_RATIO, **config).metrics["l1_h"] for n in sizes]
+
+
+def _eoc(errors, sizes=DAM_BREAK_SIZES) -> float:
+    """The order of the last refinement, log(e_{n-1} / e_n) / log(N_n / N_{n-1})."""
+    return math.log(errors[-2] / errors[-1]) / math.log(sizes[-1] / sizes[-2])
+
+
+def kernel_dam_break(errors) -> Measure:
+    """The dam-break runs finish with L1(N = 100) < 0.15 (0.068-0.089 for the built-ins)."""
+    return Measure(f"{errors[0]:.3g} -> {errors[-1]:.3g}", errors[0] < 0.15,
+                   f"L1(N = {DAM_BREAK_SIZES[0]}) < 0.15")
+
+
+def kernel_dam_break_eoc(errors) -> Measure:
+    """The L1 order from N = 400 to 800 (first-order upwinding: ~0.8); below 0.5 the error stalls."""
+    eoc = _eoc(errors)
+    table = ", ".join(f"{e:.3g}" for e in errors)
+    return Measure(f"{eoc:.2f}", eoc >= 0.5, f">= 0.5 (N = {DAM_BREAK_SIZES[-2]} -> {DAM_BREAK_SIZES[-1]})",
+                   f"L1 = {table} for N = {', '.join(map(str, DAM_BREAK_SIZES))}: the error stalls "
+                   "(a first-moment defect on the lattice does this: see lattice-first-moment)")
+
+
+def _once(func):
+    """func() computed at the first call and remembered (two checks share the same runs)."""
+    done = []
+
+    def cached():
+        if not done:
+            done.append(func())
+        return done[0]
+    return cached
+
+
 def kernel_battery(entry, registry) -> Iterator[Item]:
     k = entry.obj
     for d in sorted(k.normalisation):
@@ -128,5 +192,10 @@ def kernel_battery(entry, registry) -> Iterator[Item]:
     yield Item("support", True, lambda: kernel_support(k))
     yield Item("monotone", True, lambda: kernel_monotone(k))
     yield Item("compiled-matches-python", True, lambda: kernel_compiled_matches_python(k))
+    # Measurements, not contracts: the talk's Wendland profile has the defect (M1 = 15/16).
+    yield Item("lattice-first-moment", False, lambda: kernel_lattice_first_moment(k))
+    errors = _once(lambda: kernel_dam_break_errors(registry, entry.name))
+    yield Item("dam-break[sph-wb, h = dx]", True, lambda: kernel_dam_break(errors()), engine=True)
+    yield Item("dam-break-eoc[sph-wb, h = dx]", False, lambda: kernel_dam_break_eoc(errors()), engine=True)
 
 
