@@ -49,7 +49,7 @@ def test_report_prints_a_table_with_every_check():
     assert text.splitlines()[0].startswith("kernel cubic-spline, from shallowbench (entry point")
     assert re.search(r"^check\s+result\s+measured\s+tolerance$", text, re.M)
     for c in report.checks:
-        assert re.search(rf"^{re.escape(c.name)}\s+passed\s+\S", text, re.M), c.name
+        assert re.search(rf"^{re.escape(c.name)}\s+{c.outcome}\s+\S", text, re.M), c.name
     assert text.rstrip().endswith("all declared properties hold")
 
 
