@@ -39,12 +39,12 @@ def exact_solution_finite(scene) -> Measure:
     """The exact solution at t_end is finite with h >= 0 on 200 points."""
     a, b = scene.domain
     x = a + (np.arange(200) + 0.5) * (b - a) / 200
-    h, q = _evaluate(scene.exact, x, scene.t_end)
+    h, q = _values(scene.exact, x, scene.t_end)
     ok = bool(np.all(np.isfinite(h)) and np.all(np.isfinite(q)) and np.all(h >= 0.0))
     return Measure(float(np.min(h)) if np.all(np.isfinite(h)) else math.nan, ok, "finite, min h >= 0")
 
 
-def _evaluate(func, x, *args):
+def _values(func, x, *args):
     """(h, q) of a vectorised scene function, as float arrays the shape of x."""
     return tuple(np.asarray(v, dtype=float) * np.ones_like(x) for v in func(x, *args))
 
@@ -82,14 +82,14 @@ def exact_matches_initial(scene) -> Measure:
     """An unsteady scene's exact solution at t = 0 is its initial state (relative 1e-10)."""
     x = _centres(scene)
     h0, q0, _ = scene.initial_state(x)
-    h, q = _evaluate(scene.exact, x, 0.0)
+    h, q = _values(scene.exact, x, 0.0)
     h_s, q_s = _scales(scene, h0)
-    worst = _Residuals()
+    residuals = _Residuals()
     for label, exact, initial, scale in (("h", h, h0, h_s), ("q", q, q0, q_s)):
         error = np.abs(exact - initial) / scale
         i = int(np.argmax(np.where(np.isnan(error), np.inf, error)))
-        worst.see(error[i], f"{label} = {exact[i]:.6g} at t = 0, initial {label} = {initial[i]:.6g} at x = {x[i]:.6g}")
-    return worst.measure()
+        residuals.see(error[i], f"{label} = {exact[i]:.6g} at t = 0, initial {label} = {initial[i]:.6g} at x = {x[i]:.6g}")
+    return residuals.measure()
 
 
 def _head(scene, x, h, q):
@@ -108,7 +108,7 @@ def _jump_sides(scene, left: float, right: float, rounds=12):
     (x, h, q, E); where E changes smoothly, their heads end up equal."""
     for _ in range(rounds):
         x = np.linspace(left, right, 65)
-        h, q = _evaluate(scene.exact, x, 0.0)
+        h, q = _values(scene.exact, x, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             head = np.where(h > 0.0, _head(scene, x, h, q), np.nan)
         k = int(np.nanargmax(np.abs(np.diff(head))))
@@ -136,17 +136,17 @@ def steady_residual(scene) -> Measure:
     dry), E constant on each wet stretch between jumps, Rankine-Hugoniot across each jump
     with no energy gained in the flow direction (all relative, tol 1e-10)."""
     x = _centres(scene)
-    h, q = _evaluate(scene.exact, x, 0.0)
+    h, q = _values(scene.exact, x, 0.0)
     h_s, q_s = _scales(scene, h)
     head_s = scene.g * h_s
-    worst = _Residuals()
-    h_end, q_end = _evaluate(scene.exact, x, scene.t_end)
-    worst.see(max(np.max(np.abs(h_end - h)) / h_s, np.max(np.abs(q_end - q)) / q_s),
+    residuals = _Residuals()
+    h_end, q_end = _values(scene.exact, x, scene.t_end)
+    residuals.see(max(np.max(np.abs(h_end - h)) / h_s, np.max(np.abs(q_end - q)) / q_s),
               f"the exact solution changes between t = 0 and t_end = {scene.t_end:g}")
-    worst.see(np.ptp(q) / q_s, f"q is not constant: from {np.min(q):.6g} to {np.max(q):.6g}")
+    residuals.see(np.ptp(q) / q_s, f"q is not constant: from {np.min(q):.6g} to {np.max(q):.6g}")
     wet = h > 0.0
     if not wet.all():
-        worst.see(np.max(np.abs(q[~wet])) / q_s, "discharge through a dry point")
+        residuals.see(np.max(np.abs(q[~wet])) / q_s, "discharge through a dry point")
     for start, stop in _wet_runs(wet):
         xs, head = x[start:stop], _head(scene, x[start:stop], h[start:stop], q[start:stop])
         steps = np.abs(np.diff(head))
@@ -157,17 +157,17 @@ def steady_residual(scene) -> Measure:
                 continue  # no discontinuity: the change of E is smooth, Bernoulli's residual
             cuts.append(k + 1)
             m_l, m_r = _momentum_flux(scene, h_l, q_l), _momentum_flux(scene, h_r, q_r)
-            worst.see(abs(m_r - m_l) / (scene.g * h_s * h_s),
+            residuals.see(abs(m_r - m_l) / (scene.g * h_s * h_s),
                       f"Rankine-Hugoniot: q^2/h + g h^2/2 = {m_l:.6g} | {m_r:.6g} across the jump at x = {x_l:.6g}")
             gain = (e_r - e_l) if q_l > 0.0 else (e_l - e_r)
-            worst.see(gain / head_s if q_l != 0.0 else 0.0,
+            residuals.see(gain / head_s if q_l != 0.0 else 0.0,
                       f"the jump at x = {x_l:.6g} gains energy in the flow direction (E = {e_l:.6g} | {e_r:.6g})")
         cuts.append(len(head))
         for i, j in zip(cuts[:-1], cuts[1:]):
             piece = head[i:j]
-            worst.see(np.ptp(piece) / head_s, f"Bernoulli: E = q^2/(2h^2) + g(h + Z) varies from "
+            residuals.see(np.ptp(piece) / head_s, f"Bernoulli: E = q^2/(2h^2) + g(h + Z) varies from "
                       f"{np.min(piece):.6g} to {np.max(piece):.6g} on [{xs[i]:.6g}, {xs[j - 1]:.6g}]")
-    return worst.measure()
+    return residuals.measure()
 
 
 def _has_boundary_data(scene) -> bool:
@@ -178,24 +178,24 @@ def boundary_data(scene) -> Measure:
     """The exact solution at t = 0 and t_end satisfies the boundary data (relative 1e-10):
     inflow discharge, outflow depth where subcritical (Fr < 1), q = 0 at a wall, periodic."""
     a, b = scene.domain
-    worst = _Residuals()
+    residuals = _Residuals()
     for t in (0.0, scene.t_end):
-        h, q = _evaluate(scene.exact, np.array([a, b]), t)
-        h_s, q_s = _scales(scene, _evaluate(scene.exact, _centres(scene), t)[0])
+        h, q = _values(scene.exact, np.array([a, b]), t)
+        h_s, q_s = _scales(scene, _values(scene.exact, _centres(scene), t)[0])
         for i, side, where in ((0, scene.left, f"left (x = {a:g})"), (1, scene.right, f"right (x = {b:g})")):
             at = f"{where}, t = {t:g}"
             if side.kind == "inflow":
-                worst.see(abs(q[i] - side.discharge) / q_s,
+                residuals.see(abs(q[i] - side.discharge) / q_s,
                           f"inflow {at}: q = {q[i]:.6g}, the boundary's discharge is {side.discharge:g}")
             elif side.kind == "outflow" and h[i] > 0.0 and abs(q[i]) < h[i] * math.sqrt(scene.g * h[i]):
-                worst.see(abs(h[i] - side.depth) / h_s,
+                residuals.see(abs(h[i] - side.depth) / h_s,
                           f"subcritical outflow {at}: h = {h[i]:.6g}, the boundary's depth is {side.depth:g}")
             elif side.kind == "wall":
-                worst.see(abs(q[i]) / q_s, f"wall {at}: q = {q[i]:.6g}, not 0")
+                residuals.see(abs(q[i]) / q_s, f"wall {at}: q = {q[i]:.6g}, not 0")
         if scene.left.kind == "periodic":
-            worst.see(max(abs(h[1] - h[0]) / h_s, abs(q[1] - q[0]) / q_s),
+            residuals.see(max(abs(h[1] - h[0]) / h_s, abs(q[1] - q[0]) / q_s),
                       f"periodic at t = {t:g}: (h, q) = ({h[0]:.6g}, {q[0]:.6g}) | ({h[1]:.6g}, {q[1]:.6g})")
-    return worst.measure()
+    return residuals.measure()
 
 
 def scene_battery(entry, registry) -> Iterator[Item]:
