@@ -1,6 +1,9 @@
 """Particle sets in 1D: positions, volumes, ghost layers and the pair list with kernel weights.
 
 Particles are fixed, so everything here is computed once per run, before the time loop.
+Positions are (n, d) arrays and pairs carry a :class:`~swebench.core.geometry.PairGeometry`
+(distance, unit normal); the placing of particles, the ghost layers and the neighbour search
+are the 1D algorithms (sorted x), and ``x`` is the 1D view of the positions.
 """
 
 from __future__ import annotations
@@ -9,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swebench.core.errors import ConfigError
+from swebench.core.errors import ConfigError, SwebenchError
+from swebench.core.geometry import PairGeometry, along_normal, kernel_gradient
 from swebench.core.scene import BOUNDARY_KINDS, Scene
 
 
@@ -17,9 +21,21 @@ from swebench.core.scene import BOUNDARY_KINDS, Scene
 class ParticleSet:
     """Real particles, sorted by position, followed by nothing: ghosts are added by :func:`with_ghosts`."""
 
-    x: np.ndarray
+    positions: np.ndarray  # (n, d)
     volume: np.ndarray
     spacing: float
+
+    @property
+    def x(self) -> np.ndarray:
+        """The first coordinate: the positions themselves in 1D."""
+        return self.positions[:, 0]
+
+
+def cell_centres(interval: tuple[float, float], n: int) -> tuple[np.ndarray, float]:
+    """The centres of n equal cells of the interval (a, b), and their width."""
+    a, b = interval
+    dx = (b - a) / n
+    return a + (np.arange(n) + 0.5) * dx, dx
 
 
 def lattice(scene: Scene, n: int, layout: str = "uniform", jitter: float = 0.0, seed: int = 0) -> ParticleSet:
@@ -28,9 +44,8 @@ def lattice(scene: Scene, n: int, layout: str = "uniform", jitter: float = 0.0, 
     Volumes are the 1D Voronoi volumes (half-way points between neighbours), so they add
     up to the domain length exactly.
     """
-    a, b = scene.domain
-    dx = (b - a) / n
-    x = a + (np.arange(n) + 0.5) * dx
+    a, b = scene.domain.interval
+    x, dx = cell_centres((a, b), n)
     if layout == "jittered" and jitter > 0:
         rng = np.random.default_rng(seed)
         x = np.sort(x + jitter * dx * rng.uniform(-1.0, 1.0, n))
@@ -40,14 +55,14 @@ def lattice(scene: Scene, n: int, layout: str = "uniform", jitter: float = 0.0, 
         edges = np.concatenate(([0.5 * (x[-1] - (b - a) + x[0])], 0.5 * (x[1:] + x[:-1]), [0.5 * (x[-1] + x[0] + (b - a))]))
     else:
         edges = np.concatenate(([a], 0.5 * (x[1:] + x[:-1]), [b]))
-    return ParticleSet(x, np.diff(edges), dx)
+    return ParticleSet(x[:, None], np.diff(edges), dx)
 
 
 @dataclass
 class GhostedSet:
     """All particles (left ghosts, real, right ghosts) and how each ghost is filled."""
 
-    x: np.ndarray
+    positions: np.ndarray  # (n_total, d)
     volume: np.ndarray
     real: slice
     ghost: np.ndarray  # indices of ghosts in the full arrays
@@ -56,8 +71,13 @@ class GhostedSet:
     edge: np.ndarray  # the real particle at each boundary (for the outflow Froude test)
 
     @property
+    def x(self) -> np.ndarray:
+        """The first coordinate: the positions themselves in 1D."""
+        return self.positions[:, 0]
+
+    @property
     def is_ghost(self) -> np.ndarray:
-        flags = np.zeros(self.x.size, dtype=np.bool_)
+        flags = np.zeros(self.positions.shape[0], dtype=np.bool_)
         flags[self.ghost] = True
         return flags
 
@@ -69,7 +89,7 @@ def with_ghosts(particles: ParticleSet, scene: Scene, depth: float) -> GhostedSe
     ghost layer has the same spacing and volumes as the particles it copies.
     """
     x, vol = particles.x, particles.volume
-    a, b = scene.domain
+    a, b = scene.domain.interval
     n = x.size
     periodic = scene.left.kind == "periodic"
     if periodic:
@@ -93,7 +113,7 @@ def with_ghosts(particles: ParticleSet, scene: Scene, depth: float) -> GhostedSe
     ghost = np.concatenate((np.arange(nl), nl + n + np.arange(right_src.size)))
     mirror = np.concatenate((left_src[lo], right_src[hi])) + nl
     side = np.concatenate((np.zeros(nl, np.int64), np.ones(right_src.size, np.int64)))
-    return GhostedSet(xs, vols, slice(nl, nl + n), ghost.astype(np.int64), mirror.astype(np.int64), side,
+    return GhostedSet(xs[:, None], vols, slice(nl, nl + n), ghost.astype(np.int64), mirror.astype(np.int64), side,
                       np.array([nl, nl + n - 1], dtype=np.int64))
 
 
@@ -107,18 +127,39 @@ def boundary_codes(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class Pairs:
-    """Interacting pairs (left < right in position) with their kernel weights."""
+    """Interacting pairs (left < right in position): their geometry and kernel coefficients.
 
-    left: np.ndarray
-    right: np.ndarray
-    w_left: np.ndarray  # w_R W'_LR: the weight of the pair in sums at L
-    w_right: np.ndarray  # w_L W'_RL: the weight of the pair in sums at R
+    The coefficient of a pair in sums at i is c_ij = w_j grad_i W_ij . n_ij (w_j |grad W_ij|
+    for a decreasing kernel); in 1D the weight of sums at i is its x component w_j W'_ij.
+    """
+
+    geometry: PairGeometry
+    c_left: np.ndarray  # w_R grad_L W_LR . n_LR: the pair's coefficient in sums at L
+    c_right: np.ndarray  # w_L grad_R W_RL . n_RL: the pair's coefficient in sums at R
+
+    @property
+    def left(self) -> np.ndarray:
+        return self.geometry.left
+
+    @property
+    def right(self) -> np.ndarray:
+        return self.geometry.right
+
+    @property
+    def w_left(self) -> np.ndarray:
+        """w_R W'_LR = c_LR n_LR,x: the 1D weight of the pair in sums at L."""
+        return self.c_left * self.geometry.normal[:, 0]
+
+    @property
+    def w_right(self) -> np.ndarray:
+        """w_L W'_RL = c_RL n_RL,x = -c_RL n_LR,x: the 1D weight of the pair in sums at R."""
+        return -self.c_right * self.geometry.normal[:, 0]
 
 
 def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     """Every pair closer than ``radius`` with at least one real particle.
 
-    ``dkernel(r)`` is dW/dr of the kernel (odd in r), vectorised.
+    ``dkernel(r)`` is dW/dr of the kernel at the distances r >= 0, vectorised.
     """
     x = ghosted.x
     ghost = ghosted.is_ghost
@@ -130,13 +171,25 @@ def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     offsets = np.arange(left.size) - np.repeat(np.cumsum(np.maximum(counts, 0)) - np.maximum(counts, 0), np.maximum(counts, 0))
     right = left + 1 + offsets
     keep = ~(ghost[left] & ghost[right])
-    left, right = left[keep], right[keep]
-    r = x[left] - x[right]  # negative: W'_LR = dW/dr(r) > 0
-    dw = dkernel(r)
-    keep = dw != 0.0
-    left, right, dw = left[keep], right[keep], dw[keep]
+    geometry = PairGeometry.between(ghosted.positions, left[keep].astype(np.int64), right[keep].astype(np.int64))
+    dw_dr = dkernel(geometry.distance)
+    keep = dw_dr != 0.0
+    geometry = geometry.select(keep)
+    # grad_L W_LR . n_LR, which is also grad_R W_RL . n_RL (both vectors flip).
+    along = along_normal(kernel_gradient(dw_dr[keep], geometry.normal), geometry.normal)
     vol = ghosted.volume
-    return Pairs(left.astype(np.int64), right.astype(np.int64), vol[right] * dw, -vol[left] * dw)
+    return Pairs(geometry, vol[geometry.right] * along, vol[geometry.left] * along)
+
+
+def check_flux_direction(pairs: Pairs) -> None:
+    """The 1D loop evaluates each pair's flux with L's state on the left, i.e. in the direction
+    +x: that must be the pair's normal n_LR. (Two dimensions rotate the states into n_LR.)"""
+    normal = pairs.geometry.normal
+    wrong = np.nonzero(np.any(normal != np.eye(1, normal.shape[1]), axis=1))[0]
+    if wrong.size:
+        p = int(wrong[0])
+        raise SwebenchError(f"pair {p} (particles {pairs.left[p]}, {pairs.right[p]}) has the normal {normal[p]}; "
+                            "the 1D loop needs every pair's normal to be +x (left particle before right)")
 
 
 def renormalised(pairs: Pairs, ghosted: GhostedSet) -> Pairs:
@@ -146,23 +199,25 @@ def renormalised(pairs: Pairs, ghosted: GhostedSet) -> Pairs:
     set; pairs stop being antisymmetric where B varies, so mass and momentum are no longer
     conserved there. The well-balancing X-bar and the source see the same weights as the
     flux sum, so the lake at rest is kept. Ghosts keep their weights (their sums are unused).
+    With the pair's distance r_ij, w_j (x_j - x_i) W'_ij = c_ij r_ij, so B_i = sum_j c_ij r_ij
+    (in d dimensions the matrix sum_j c_ij r_ij n_ij n_ij^T, which turns gradients off the normals).
     """
     x = ghosted.x
-    gap = x[pairs.right] - x[pairs.left]
+    moment = pairs.geometry.distance
     b = np.zeros(x.size)
-    np.add.at(b, pairs.left, pairs.w_left * gap)
-    np.add.at(b, pairs.right, -pairs.w_right * gap)
+    np.add.at(b, pairs.left, pairs.c_left * moment)
+    np.add.at(b, pairs.right, pairs.c_right * moment)
     real = np.zeros(x.size, dtype=bool)
     real[ghosted.real] = True
     # B_i is a positive sum (W'_ij has the sign of x_j - x_i); near 0 only without neighbours.
-    scale = np.abs(pairs.w_left).max() * np.abs(gap).max() if gap.size else 1.0
+    scale = np.abs(pairs.c_left).max() * moment.max() if moment.size else 1.0
     low = real & (b <= 1e-12 * scale)
     if low.any():
         i = int(np.nonzero(low)[0][0])
         raise ConfigError(f"renormalise: B_i = {b[i]:.3g} at the particle x = {x[i]:.6g} (it has too few "
                           "neighbours in the kernel support); increase h_ratio")
     factor = np.where(real, b, 1.0)
-    return Pairs(pairs.left, pairs.right, pairs.w_left / factor[pairs.left], pairs.w_right / factor[pairs.right])
+    return Pairs(pairs.geometry, pairs.c_left / factor[pairs.left], pairs.c_right / factor[pairs.right])
 
 
 def pair_moments(n_total: int, pairs: Pairs, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

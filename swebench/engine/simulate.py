@@ -15,12 +15,13 @@ import logging
 import numba
 import numpy as np
 
+from swebench.core.geometry import coordinates
 from swebench.core.metrics import errors_against_exact
 from swebench.core.result import Fields, RunResult
 from swebench.core.scene import Scene
 from swebench.engine import codegen
-from swebench.engine.particles import (boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, renormalised,
-                        with_ghosts)
+from swebench.engine.particles import (boundary_codes, build_pairs, cell_centres, check_flux_direction, ghost_pairs,
+                                       lattice, neighbours, pair_moments, renormalised, with_ghosts)
 
 STATUS_REASONS = {
     1: "",
@@ -65,8 +66,8 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     radius = kernel.support * h_len
     ghosted = with_ghosts(particles, scene, radius)
     x = ghosted.x
-    h0, q0, z0 = scene.initial_state(x[ghosted.real])
-    z = np.asarray(scene.topography(x), dtype=float) * np.ones_like(x)
+    h0, q0, z0 = scene.initial_state(*coordinates(ghosted.positions[ghosted.real]))
+    z = scene.topography_at(*coordinates(ghosted.positions))
     z[ghosted.ghost] = z[ghosted.mirror]
     h = np.zeros_like(x)
     q = np.zeros_like(x)
@@ -76,6 +77,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     pairs = build_pairs(ghosted, dkernel, radius)
     if config.renormalise:
         pairs = renormalised(pairs, ghosted)
+    check_flux_direction(pairs)
     s1, sabs, dz = pair_moments(x.size, pairs, z)
     nb = neighbours(pairs, ghosted.real)
     ghost_pair, ghost_weight = ghost_pairs(pairs, ghosted)
@@ -124,10 +126,9 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
         plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
         flags = _flags(scene, source_entry)
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
-    a, b = scene.domain
+    a, b = scene.domain.interval
     n = config.n
-    dx = (b - a) / n
-    xr = a + (np.arange(n) + 0.5) * dx
+    xr, dx = cell_centres((a, b), n)
     x = np.concatenate(([xr[0] - dx], xr, [xr[-1] + dx]))
     h0, q0, z0 = scene.initial_state(xr)
     z = np.concatenate(([z0[0]], z0, [z0[-1]]))
