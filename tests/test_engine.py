@@ -75,3 +75,65 @@ def test_every_run_records_what_it_cost(registry):
     # 100 particles + ghosts: a few kB of loop arrays, inside a process of at least tens of MB.
     assert 0 < cost["memory_mb"] < 1 < cost["max_rss_mb"]
     assert set(cost) <= set(result.record())
+
+
+# Positions and pairs behind the dimension interface (swebench.core.geometry): the 1D views
+# are the arrays the engine used before it.
+
+def _ghosted_pairs(registry, layout="jittered", h_ratio=1.5):
+    from swebench.engine import simulate
+    from swebench.engine.particles import build_pairs, lattice, with_ghosts
+
+    scene = registry.get("scene", "dam-break").obj  # walls on [0, 1]
+    kernel = registry.get("kernel", "cubic-spline").obj
+    particles = lattice(scene, 50, layout, 0.2, 1)
+    h = h_ratio * particles.spacing
+    ghosted = with_ghosts(particles, scene, kernel.support * h)
+    dkernel = simulate._kernel_derivative(kernel, h, scene.dimension, True)
+    return particles, ghosted, build_pairs(ghosted, dkernel, kernel.support * h), dkernel
+
+
+def test_particle_positions_are_n_by_d_with_x_their_view(registry):
+    particles, ghosted, _, _ = _ghosted_pairs(registry, layout="uniform")
+    assert particles.positions.shape == (50, 1) and np.shares_memory(particles.x, particles.positions)
+    assert np.array_equal(particles.x, 0.0 + (np.arange(50) + 0.5) * (1.0 / 50))  # the old cell centres
+    m = ghosted.volume.size
+    assert ghosted.positions.shape == (m, 1) and np.array_equal(ghosted.x[ghosted.real], particles.x)
+    assert np.all(np.diff(ghosted.x) > 0)  # sorted, ghosts included
+
+
+def test_pair_weights_in_1d_are_the_old_signed_weights(registry):
+    _, ghosted, pairs, dkernel = _ghosted_pairs(registry)
+    x, vol = ghosted.x, ghosted.volume
+    old = dkernel(x[pairs.left] - x[pairs.right])  # W'_LR = dW/dr(x_L - x_R), odd in r
+    assert np.array_equal(pairs.w_left, vol[pairs.right] * old)
+    assert np.array_equal(pairs.w_right, -vol[pairs.left] * old)
+    geometry = pairs.geometry
+    assert geometry.normal.shape == (pairs.left.size, 1) and np.all(geometry.normal == 1.0)
+    assert np.array_equal(geometry.distance, x[pairs.right] - x[pairs.left])
+    assert np.array_equal(pairs.c_left, pairs.w_left) and np.all(pairs.c_right > 0)
+
+
+def test_the_1d_loop_refuses_pairs_whose_normal_is_not_plus_x(registry, monkeypatch):
+    from dataclasses import replace
+
+    from swebench.core.errors import SwebenchError
+    from swebench.core.geometry import PairGeometry
+    from swebench.engine import simulate
+    from swebench.engine.particles import check_flux_direction
+
+    _, ghosted, pairs, _ = _ghosted_pairs(registry)
+    check_flux_direction(pairs)
+    reversed_first = PairGeometry.between(ghosted.positions, pairs.right[:1], pairs.left[:1])
+    with pytest.raises(SwebenchError, match=r"pair 0 .* has the normal \[-1.\]; the 1D loop needs"):
+        check_flux_direction(replace(pairs, geometry=reversed_first))
+    # The engine checks the pairs it gives the loop.
+    build = simulate.build_pairs
+
+    def swapped(*args):
+        built = build(*args)
+        return replace(built, geometry=PairGeometry.between(args[0].positions, built.right, built.left))
+
+    monkeypatch.setattr(simulate, "build_pairs", swapped)
+    with pytest.raises(SwebenchError, match="normal to be \\+x"):
+        run(RunConfig(scene="dam-break", scheme="sph-wb", n=20, steps=1), registry)

@@ -14,22 +14,43 @@ from swebench.runner.run import run
 from test_well_balanced import JITTERED, ROUND_OFF, lake_deviation
 
 
-def _moment(registry, kernel, h_ratio, layout, jitter, renormalise):
-    """B_i - 1 = sum_j w_j (x_j - x_i) W'_ij - 1 at every real particle of the dam break."""
+def _dam_break_pairs(registry, kernel, h_ratio, layout, jitter):
     scene = registry.get("scene", "dam-break").obj
     k = registry.get("kernel", kernel).obj
     particles = lattice(scene, 100, layout, jitter, 1)
     h = h_ratio * particles.spacing
     ghosted = with_ghosts(particles, scene, k.support * h)
-    pairs = build_pairs(ghosted, simulate._kernel_derivative(k, h, 1, True), k.support * h)
-    if renormalise:
-        pairs = renormalised(pairs, ghosted)
+    return ghosted, build_pairs(ghosted, simulate._kernel_derivative(k, h, 1, True), k.support * h)
+
+
+def _b(ghosted, pairs):
+    """B_i = sum_j w_j (x_j - x_i) W'_ij at every particle, from the 1D weights and positions."""
     x = ghosted.x
     gap = x[pairs.right] - x[pairs.left]
     b = np.zeros(x.size)
     np.add.at(b, pairs.left, pairs.w_left * gap)
     np.add.at(b, pairs.right, -pairs.w_right * gap)
-    return b[ghosted.real] - 1.0
+    return b
+
+
+def _moment(registry, kernel, h_ratio, layout, jitter, renormalise):
+    """B_i - 1 at every real particle of the dam break."""
+    ghosted, pairs = _dam_break_pairs(registry, kernel, h_ratio, layout, jitter)
+    if renormalise:
+        pairs = renormalised(pairs, ghosted)
+    return _b(ghosted, pairs)[ghosted.real] - 1.0
+
+
+def test_renormalised_1d_weights_are_the_weights_divided_by_b(registry):
+    # B_i is computed from the pair coefficients and distances (sum_j c_ij r_ij); in 1D that is
+    # the old sum of w_j (x_j - x_i) W'_ij to the bit, and the pairs keep their geometry.
+    ghosted, pairs = _dam_break_pairs(registry, "cubic-spline", 1.5, "jittered", 0.3)
+    scaled = renormalised(pairs, ghosted)
+    factor = np.ones(ghosted.x.size)
+    factor[ghosted.real] = _b(ghosted, pairs)[ghosted.real]
+    assert np.array_equal(scaled.w_left, pairs.w_left / factor[pairs.left])
+    assert np.array_equal(scaled.w_right, pairs.w_right / factor[pairs.right])
+    assert scaled.geometry is pairs.geometry
 
 
 @pytest.mark.parametrize("kernel, h_ratio", [("cubic-spline", 1.5), ("wendland-talk", 2.0), ("gaussian", 1.5)])
