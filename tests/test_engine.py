@@ -137,3 +137,16 @@ def test_the_1d_loop_refuses_pairs_whose_normal_is_not_plus_x(registry, monkeypa
     monkeypatch.setattr(simulate, "build_pairs", swapped)
     with pytest.raises(SwebenchError, match="normal to be \\+x"):
         run(RunConfig(scene="dam-break", scheme="sph-wb", n=20, steps=1), registry)
+
+
+def test_a_kernel_without_the_scene_s_dimension_is_refused_in_one_message():
+    from swebench.core.errors import ConfigError
+    from swebench.core.registry import load_registry
+
+    registry = load_registry()  # its own: the contract tests run on every registered kernel
+    cubic = registry.get("kernel", "cubic-spline").obj
+    registry.add_kernel("planar-only", cubic.theta, cubic.dtheta, support=cubic.support,
+                        normalisation={2: cubic.normalisation[2]}, reference="test fixture")
+    with pytest.raises(ConfigError, match="kernel 'planar-only' has no normalisation in dimension 1 "
+                                          r"\(scene 'dam-break'\); it declares dimensions 2"):
+        run(RunConfig(scene="dam-break", scheme="sph-wb", kernel="planar-only", n=20, steps=1), registry)

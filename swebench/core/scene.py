@@ -48,8 +48,9 @@ ExactSolution = Callable[[np.ndarray, float], tuple[np.ndarray, np.ndarray]]
 
 @dataclass(frozen=True)
 class Scene:
-    """A test case on a :class:`~swebench.core.geometry.Domain` (given as an interval
-    ``(a, b)`` in 1D; only 1D is implemented). Its ``dimension`` is the domain's.
+    """A test case on a :class:`~swebench.core.geometry.Domain` (``domain`` may be given as
+    an interval ``(a, b)`` and is stored as a Domain; only 1D is implemented). Its
+    ``dimension`` is the domain's.
 
     ``topography(x)`` and ``initial(x) -> (h, q)`` are vectorised over numpy arrays, one
     coordinate array per axis (``topography(x, y)`` in 2D); ``exact(x, t) -> (h, q)``

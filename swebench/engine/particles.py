@@ -130,7 +130,7 @@ class Pairs:
     """Interacting pairs (left < right in position): their geometry and kernel coefficients.
 
     The coefficient of a pair in sums at i is c_ij = w_j grad_i W_ij . n_ij (w_j |grad W_ij|
-    for a decreasing kernel); in 1D the weight of sums at i is its x component w_j W'_ij.
+    for a decreasing kernel); the 1D loop's weight in sums at i is c_ij n_ij,x = w_j W'_ij.
     """
 
     geometry: PairGeometry
@@ -185,7 +185,8 @@ def check_flux_direction(pairs: Pairs) -> None:
     """The 1D loop evaluates each pair's flux with L's state on the left, i.e. in the direction
     +x: that must be the pair's normal n_LR. (Two dimensions rotate the states into n_LR.)"""
     normal = pairs.geometry.normal
-    wrong = np.nonzero(np.any(normal != np.eye(1, normal.shape[1]), axis=1))[0]
+    plus_x = np.eye(1, normal.shape[1])  # (1, 0, ...)
+    wrong = np.nonzero(np.any(normal != plus_x, axis=1))[0]
     if wrong.size:
         p = int(wrong[0])
         raise SwebenchError(f"pair {p} (particles {pairs.left[p]}, {pairs.right[p]}) has the normal {normal[p]}; "

@@ -15,6 +15,7 @@ import logging
 import numba
 import numpy as np
 
+from swebench.core.errors import ConfigError
 from swebench.core.geometry import coordinates
 from swebench.core.metrics import errors_against_exact
 from swebench.core.result import Fields, RunResult
@@ -59,7 +60,9 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     xbar = registry.get("average", config.xbar_average).obj
     kernel = registry.get("kernel", config.kernel).obj
     if scene.dimension not in kernel.normalisation:
-        raise ValueError(f"kernel {config.kernel!r} has no normalisation in dimension {scene.dimension}")
+        declared = ", ".join(map(str, sorted(kernel.normalisation)))
+        raise ConfigError(f"kernel {config.kernel!r} has no normalisation in dimension {scene.dimension} "
+                          f"(scene {scene.name!r}); it declares dimensions {declared}")
 
     particles = lattice(scene, config.n, config.layout, config.jitter, config.seed)
     h_len = config.h_ratio * particles.spacing
