@@ -15,12 +15,14 @@ import logging
 import numba
 import numpy as np
 
+from swebench.core.errors import ConfigError
+from swebench.core.geometry import coordinates
 from swebench.core.metrics import errors_against_exact
 from swebench.core.result import Fields, RunResult
 from swebench.core.scene import Scene
 from swebench.engine import codegen
-from swebench.engine.particles import (boundary_codes, build_pairs, ghost_pairs, lattice, neighbours, pair_moments, renormalised,
-                        with_ghosts)
+from swebench.engine.particles import (boundary_codes, build_pairs, cell_centres, check_flux_direction, ghost_pairs,
+                                       lattice, neighbours, pair_moments, renormalised, with_ghosts)
 
 STATUS_REASONS = {
     1: "",
@@ -58,15 +60,17 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     xbar = registry.get("average", config.xbar_average).obj
     kernel = registry.get("kernel", config.kernel).obj
     if scene.dimension not in kernel.normalisation:
-        raise ValueError(f"kernel {config.kernel!r} has no normalisation in dimension {scene.dimension}")
+        declared = ", ".join(map(str, sorted(kernel.normalisation)))
+        raise ConfigError(f"kernel {config.kernel!r} has no normalisation in dimension {scene.dimension} "
+                          f"(scene {scene.name!r}); it declares dimensions {declared}")
 
     particles = lattice(scene, config.n, config.layout, config.jitter, config.seed)
     h_len = config.h_ratio * particles.spacing
     radius = kernel.support * h_len
     ghosted = with_ghosts(particles, scene, radius)
     x = ghosted.x
-    h0, q0, z0 = scene.initial_state(x[ghosted.real])
-    z = np.asarray(scene.topography(x), dtype=float) * np.ones_like(x)
+    h0, q0, z0 = scene.initial_state(*coordinates(ghosted.positions[ghosted.real]))
+    z = scene.topography_at(*coordinates(ghosted.positions))
     z[ghosted.ghost] = z[ghosted.mirror]
     h = np.zeros_like(x)
     q = np.zeros_like(x)
@@ -76,6 +80,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     pairs = build_pairs(ghosted, dkernel, radius)
     if config.renormalise:
         pairs = renormalised(pairs, ghosted)
+    check_flux_direction(pairs)
     s1, sabs, dz = pair_moments(x.size, pairs, z)
     nb = neighbours(pairs, ghosted.real)
     ghost_pair, ghost_weight = ghost_pairs(pairs, ghosted)
@@ -124,10 +129,9 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
         plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
         flags = _flags(scene, source_entry)
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
-    a, b = scene.domain
+    a, b = scene.domain.interval
     n = config.n
-    dx = (b - a) / n
-    xr = a + (np.arange(n) + 0.5) * dx
+    xr, dx = cell_centres((a, b), n)
     x = np.concatenate(([xr[0] - dx], xr, [xr[-1] + dx]))
     h0, q0, z0 = scene.initial_state(xr)
     z = np.concatenate(([z0[0]], z0, [z0[-1]]))
