@@ -255,3 +255,39 @@ def test_markdown_uses_three_digits_and_signed_percentages():
     assert lines[0].split("|")[1:-1] == [" case ", "   n ", "       l2 ", " dev_l2 ", " linf "]
     assert "5.98E-02" in lines[2] and "+1.2 %" in lines[2] and "200" in lines[2]
     assert set(lines[1]) <= set("|-:")
+
+
+# -- the run summary -----------------------------------------------------------------------
+
+def _row(diagnostics=None, **choices) -> dict:
+    config = RunConfig(**{"scene": "goutal-tf", "scheme": "sph-wb", "n": 200, "flux": "hll",
+                          "kernel": "cubic-spline", "h_ratio": 1.0, **choices})
+    return RunResult(config=config.as_dict(), status="ok", metrics={"l2_q": 0.05, "linf_q": 0.02},
+                     cost={"steps": 600, "wall_total": 0.5}, diagnostics=diagnostics or {}).record()
+
+
+def test_the_summary_shows_every_choice_that_varies():
+    from swebench.runner.commands import summary
+
+    rows = pd.DataFrame([_row(flux="hll"), _row(flux="rusanov"), _row(h_ratio=1.5),
+                         _row(layout="jittered", jitter=0.1), _row(cfl=0.9)])
+    table = summary(rows)
+    for key in ("flux", "h_ratio", "layout", "jitter", "cfl"):
+        assert key in table.columns, key
+    assert "kernel" not in table.columns  # the same for every run
+    assert list(table["flux"][:2]) == ["hll", "rusanov"] and table["h_ratio"][2] == "1.5"
+    body = to_markdown(table).splitlines()[2:]
+    assert len(set(body)) == len(body)  # no two runs print alike
+
+
+def test_the_summary_shows_time_step_halvings_only_when_a_run_needed_them():
+    from swebench.runner.commands import summary
+
+    calm = pd.DataFrame([_row({"dt_reductions": 0}), _row({"dt_reductions": 0}, flux="rusanov")])
+    assert "dt_halvings" not in summary(calm).columns
+    halved = pd.DataFrame([_row({"dt_reductions": 0}), _row({"dt_reductions": 3}, flux="rusanov")])
+    assert list(summary(halved)["dt_halvings"]) == [0, 3]
+
+
+def test_markdown_ends_with_a_newline():
+    assert to_markdown(pd.DataFrame({"case": ["TF"], "n": [200]})).endswith(" |\n")

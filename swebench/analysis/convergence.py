@@ -33,6 +33,7 @@ import pandas as pd
 from swebench.core import exact
 from swebench.core.metrics import norms
 from swebench.runner import options
+from swebench.runner.combinations import combination_of, present, varying  # noqa: F401 (combination_of: re-exported)
 from swebench.runner.formats import to_latex
 
 NORMS = ("l1", "l2dx", "linf")
@@ -48,7 +49,6 @@ JUMP_SCENES = ("goutal-tfs",)
 TIDY_COLUMNS = ("case", "scheme", "combination", "flux", "kernel", "h_ratio", "variable", "norm", "n",
                 "error", "eoc", "status")
 # Plugin choices besides scheme, flux, kernel and h/dx that name a combination when they vary.
-_OFF_VALUES = ("uniform", "0", "0.0", "False")
 _OTHER_KEYS = ("pair_average", "xbar_average", "source", "layout", "jitter", "renormalise", "cfl", "steady_tol")
 UNITS = {("h", "l1"): "m$^2$", ("h", "l2dx"): "m$^{3/2}$", ("h", "linf"): "m",
          ("q", "l1"): "m$^3$/s", ("q", "l2dx"): "m$^{5/2}$/s", ("q", "linf"): "m$^2$/s"}
@@ -110,14 +110,6 @@ def eoc(n, error) -> np.ndarray:
     return out
 
 
-def _present(value) -> bool:
-    if value is None:
-        return False
-    if isinstance(value, float) and math.isnan(value):
-        return False
-    return value != ""
-
-
 def _number(value) -> float:
     try:
         value = float(value)
@@ -126,42 +118,10 @@ def _number(value) -> float:
     return value
 
 
-def _short(value) -> str:
-    return f"{value:g}" if isinstance(value, float) else str(value)
-
-
-def combination_of(row: dict, other_keys=()) -> str:
-    """The plugin combination of a run: scheme, flux, kernel and h/dx (particles), and the
-    other keys given; the run's label instead when it has one."""
-    label = row.get("label")
-    if _present(label):
-        return str(label)
-    parts = [str(row.get("scheme"))]
-    if _present(row.get("flux")):
-        parts.append(str(row["flux"]))
-    if _present(row.get("kernel")):
-        parts.append(str(row["kernel"]))
-        if _present(row.get("h_ratio")):
-            parts.append(f"h/dx={_short(float(row['h_ratio']))}")
-    for key in other_keys:
-        # The "off" value of an option (uniform layout, no jitter, no renormalisation) is
-        # left out, so that runs without the option keep their short names.
-        if _present(row.get(key)) and str(row[key]) not in _OFF_VALUES:
-            parts.append(f"{key}={_short(row[key])}")
-    return " ".join(parts)
-
-
 def _varying_other_keys(df: pd.DataFrame) -> list[str]:
     """The keys of :data:`_OTHER_KEYS` that take several values for one scheme and scene
     (so they tell runs apart)."""
-    keys = []
-    for key in _OTHER_KEYS:
-        if key not in df:
-            continue
-        counts = df.groupby(["scheme", "scene"])[key].agg(lambda v: v.astype(str).nunique())
-        if (counts > 1).any():
-            keys.append(key)
-    return keys
+    return varying(df, _OTHER_KEYS, within=("scheme", "scene"))
 
 
 def convergence_table(df: pd.DataFrame) -> pd.DataFrame:
@@ -178,7 +138,7 @@ def convergence_table(df: pd.DataFrame) -> pd.DataFrame:
     other = _varying_other_keys(df) if len(df) else []
     # Scenes with errors: those of CASES and any whose successful runs have them.
     with_errors = set(CASES) | {r.get("scene") for r in records
-                                if r.get("status") == "ok" and _present(r.get("l1_h"))}
+                                if r.get("status") == "ok" and present(r.get("l1_h"))}
     rows = []
     for run in records:
         scene = run.get("scene")
@@ -197,8 +157,8 @@ def convergence_table(df: pd.DataFrame) -> pd.DataFrame:
                 for norm in NORMS:
                     rows.append({
                         "case": case, "scheme": run.get("scheme"), "combination": combination,
-                        "flux": run.get("flux") if _present(run.get("flux")) else "",
-                        "kernel": run.get("kernel") if _present(run.get("kernel")) else "",
+                        "flux": run.get("flux") if present(run.get("flux")) else "",
+                        "kernel": run.get("kernel") if present(run.get("kernel")) else "",
                         "h_ratio": _number(run.get("h_ratio")),
                         "variable": var, "norm": norm, "n": int(run.get("n")),
                         "error": _number(run.get(f"{norm}_{var}{suffix}")) if ok else math.nan,
@@ -411,7 +371,7 @@ def cmd_converge(args) -> int:
     elif fmt == "latex":
         text = to_latex_table(wide_table(tidy))
     else:
-        text = to_markdown_table(wide_table(tidy)) + "\n"
+        text = to_markdown_table(wide_table(tidy))
     print(text, end="")
     failed = int((df["status"] != "ok").sum()) if "status" in df else 0
     if failed:

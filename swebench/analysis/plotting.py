@@ -9,29 +9,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
-
-# The plugin choices that tell two runs of a study apart (N aside).
-COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "layout",
-                    "jitter", "cfl")
-
-
-def combination_label(row, keys) -> str:
-    parts = []
-    for key in keys:
-        value = row.get(key)
-        if value is None or (isinstance(value, float) and pd.isna(value)) or value == "":
-            continue
-        parts.append(f"{value}" if key == "scheme" else f"{key}={value}")
-    return " ".join(parts)
-
-
-def varying_keys(df: pd.DataFrame) -> list[str]:
-    """The scheme, and the combination keys that take more than one value within a scheme
-    (a source that only follows from the scheme's default does not tell runs apart)."""
-    keys = [k for k in COMBINATION_KEYS if k in df and k != "scheme"
-            and (df.groupby("scheme")[k].agg(lambda v: v.astype(str).nunique()) > 1).any()]
-    return ["scheme"] + keys
+from swebench.runner.combinations import (COMBINATION_KEYS, combination_label,  # noqa: E402,F401
+                                          varying_keys)
 
 
 def save_figure(fig, path_stem, **savefig) -> list[Path]:

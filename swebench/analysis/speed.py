@@ -60,5 +60,5 @@ def cmd_speed(args) -> int:
     figures = work_precision_figure(table, Path(args.figures) / study.name / "work_precision",
                                     study.description or study.name)
     print(to_markdown(table, formats={"n": integer, "steps": integer}))
-    print(f"\nruns: {runs}\ntable: {results / 'work_precision.csv'}\nfigures: {', '.join(map(str, figures))}")
+    print(f"runs: {runs}\ntable: {results / 'work_precision.csv'}\nfigures: {', '.join(map(str, figures))}")
     return 0

@@ -242,7 +242,7 @@ def _as_config(combination):
 def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
     """One row of the map for ``combination`` (a RunConfig or a dict of RunConfig keys; its
     ``cfl`` is ignored)."""
-    from swebench.analysis.convergence import combination_of
+    from swebench.runner.combinations import combination_of
 
     if run_fn is None:
         from swebench.runner.run import run as run_fn
@@ -518,7 +518,7 @@ def cmd_stability(args) -> int:
     if getattr(args, "format", "markdown") == "csv":
         print(df.to_csv(index=False), end="")
     else:
-        print(to_markdown_map(df))
+        print(to_markdown_map(df), end="")
     plot = getattr(args, "plot", None)
     if plot and not df.empty:
         paths = stability_figure(df, plot, title=study.description or study.name)

@@ -8,6 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from swebench.runner import options
+from swebench.runner.combinations import COMBINATION_KEYS, choice_text, varying
 from swebench.runner.formats import columns, integer, plain, seconds, to_markdown
 
 
@@ -37,8 +38,8 @@ def cmd_run(args) -> int:
 
     study, df = run_from_args(args)
     path = write_csv(df, args.output or Path(args.results) / f"{study.name}.csv")
-    print(to_markdown(summary(df), formats={"n": integer, "steps": integer, "wall": seconds}))
-    print(f"\n{len(df)} runs, {int((df.get('status') == 'ok').sum()) if len(df) else 0} ok; "
+    print(to_markdown(summary(df), formats={"n": integer, "steps": integer, "dt_halvings": integer, "wall": seconds}))
+    print(f"{len(df)} runs, {int((df.get('status') == 'ok').sum()) if len(df) else 0} ok; "
           f"results written to {path}")
     return 0
 
@@ -73,17 +74,31 @@ def cmd_rerun(args) -> int:
     return 0 if same or not stored else 1
 
 
+# The run keys a summary shows when they vary within a scheme (the scene and N are always
+# shown; t_end follows from the scene; a row's "steps" is the count taken, not asked).
+SUMMARY_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
+
+
 def summary(df):
-    """The main columns of a run table; the label stands in for the scheme when set."""
+    """The main columns of a run table: the run (its label, or its scheme), the scene, every
+    choice that tells runs apart, N, outcome, errors, cost, and the time-step halvings of
+    runs that needed them; the reason where a run failed."""
     import pandas as pd
 
     out = pd.DataFrame(index=df.index)
     if "scheme" in df:
         label = df["label"] if "label" in df else pd.Series(None, index=df.index)
         out["run"] = label.where(label.notna() & (label != ""), df["scheme"])
-    for column in ("scene", "n", "status", "l2_q", "linf_q", "steps"):
+    if "scene" in df:
+        out["scene"] = df["scene"]
+    for key in varying(df, SUMMARY_KEYS):
+        out[key] = df[key].map(choice_text)
+    for column in ("n", "status", "l2_q", "linf_q", "steps"):
         if column in df:
             out[column] = df[column]
+    halvings = pd.to_numeric(df.get("diag_dt_reductions"), errors="coerce") if "diag_dt_reductions" in df else None
+    if halvings is not None and (halvings.fillna(0) > 0).any():
+        out["dt_halvings"] = halvings
     wall = [c for c in df.columns if str(c).startswith("wall")]
     if wall:
         out["wall"] = df["wall_total" if "wall_total" in wall else wall[0]]

@@ -54,7 +54,8 @@ def format_value(column: str, value) -> str:
 
 
 def to_markdown(df: pd.DataFrame, formats: dict | None = None) -> str:
-    """A GitHub-style Markdown table; ``formats`` maps a column to its own formatter."""
+    """A GitHub-style Markdown table ending with a newline; ``formats`` maps a column to its
+    own formatter."""
     formats = formats or {}
     columns = [str(c) for c in df.columns]
     body = [[formats.get(c, lambda v, c=c: format_value(c, v))(_plain(v)) for c, v in zip(columns, row)]
@@ -68,7 +69,7 @@ def to_markdown(df: pd.DataFrame, formats: dict | None = None) -> str:
 
     rule = "|" + "|".join(("-" * (w + 1) + ":") if num else ("-" * (w + 2))
                           for w, num in zip(widths, numeric)) + "|"
-    return "\n".join([line(columns), rule, *(line(r) for r in body)])
+    return "\n".join([line(columns), rule, *(line(r) for r in body)]) + "\n"
 
 
 def _missing(value) -> bool:

@@ -1,0 +1,86 @@
+"""What tells the runs of a study apart: the plugin choices that vary, and a run's name.
+
+Below every command, so that the run summary, the analyses' tables and their figures name
+runs alike.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+# The plugin choices that tell two runs of a study apart (N aside).
+COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "layout",
+                    "jitter", "cfl")
+# The "off" value of an option (uniform layout, no jitter, no renormalisation): left out of
+# names, so that runs without the option keep their short names.
+OFF_VALUES = ("uniform", "0", "0.0", "False")
+
+
+def present(value) -> bool:
+    """Whether a run's choice is set (not None, NaN or empty)."""
+    if value is None:
+        return False
+    if isinstance(value, float) and math.isnan(value):
+        return False
+    return value != ""
+
+
+def short(value) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def choice_text(value) -> str:
+    """A choice as printed in a table: empty where unset, floats without trailing zeros."""
+    return short(value) if present(value) else ""
+
+
+def varying(df: pd.DataFrame, keys, within=("scheme",)) -> list[str]:
+    """The ``keys`` that take more than one value within a group of runs sharing ``within``
+    (a source that only follows from the scheme's default does not tell runs apart)."""
+    groups = [k for k in within if k in df]
+    out = []
+    for key in keys:
+        if key not in df or key in within:
+            continue
+        values = df[key].map(choice_text)  # an unset choice differs from a set one
+        counts = values.groupby([df[g] for g in groups]).nunique() if groups else pd.Series([values.nunique()])
+        if (counts > 1).any():
+            out.append(key)
+    return out
+
+
+def varying_keys(df: pd.DataFrame) -> list[str]:
+    """The scheme, and the combination keys that take more than one value within a scheme."""
+    return ["scheme"] + varying(df, COMBINATION_KEYS)
+
+
+def combination_label(row, keys) -> str:
+    """``scheme key=value ...`` over ``keys``, unset choices left out."""
+    parts = []
+    for key in keys:
+        value = row.get(key)
+        if not present(value):
+            continue
+        parts.append(f"{value}" if key == "scheme" else f"{key}={value}")
+    return " ".join(parts)
+
+
+def combination_of(row: dict, other_keys=()) -> str:
+    """The plugin combination of a run: scheme, flux, kernel and h/dx (particles), and the
+    other keys given; the run's label instead when it has one."""
+    label = row.get("label")
+    if present(label):
+        return str(label)
+    parts = [str(row.get("scheme"))]
+    if present(row.get("flux")):
+        parts.append(str(row["flux"]))
+    if present(row.get("kernel")):
+        parts.append(str(row["kernel"]))
+        if present(row.get("h_ratio")):
+            parts.append(f"h/dx={short(float(row['h_ratio']))}")
+    for key in other_keys:
+        if present(row.get(key)) and str(row[key]) not in OFF_VALUES:
+            parts.append(f"{key}={short(row[key])}")
+    return " ".join(parts)
