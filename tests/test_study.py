@@ -291,3 +291,30 @@ def test_the_summary_shows_time_step_halvings_only_when_a_run_needed_them():
 
 def test_markdown_ends_with_a_newline():
     assert to_markdown(pd.DataFrame({"case": ["TF"], "n": [200]})).endswith(" |\n")
+
+
+# -- runs the talk's table cannot place ----------------------------------------------------
+
+def test_the_table_names_the_runs_it_cannot_place(monkeypatch, capsys):
+    from swebench.analysis import tables
+    from swebench.runner import commands
+
+    df = pd.DataFrame([_row(), _row(scene="dam-break"), _row(scheme="hydrostatic-reconstruction", kernel=None,
+                                                             h_ratio=None)])
+    notes = tables.unplaced_runs(df)
+    assert len(notes) == 2
+    assert notes[0].startswith("sph-wb on dam-break (n = 200): scene not in the table")
+    assert notes[1].startswith("hydrostatic-reconstruction on goutal-tf (n = 200): no published value")
+    monkeypatch.setattr(commands, "run_from_args", lambda args: (None, df))
+    assert tables.cmd_table(SimpleNamespace(format="markdown")) == 0
+    out, err = capsys.readouterr()
+    assert "2 run(s) not placed in the talk's table" in err and "sph-wb on dam-break" in err
+    assert "dam-break" not in out and out.count("| TF ") == 2
+
+
+def test_the_table_prints_each_run_once_and_shows_a_choice_that_varies():
+    df = pd.DataFrame([_row(), _row(), _row(cfl=0.9)])
+    table = paper_table(df)
+    assert len(table) == 2 and list(table["cfl"]) == ["0.45", "0.9"]
+    assert list(table.columns).index("cfl") == list(table.columns).index("n") - 1
+    assert "cfl" not in paper_table(df.iloc[:2]).columns

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import pandas as pd
 
 from swebench.runner import options
+from swebench.runner.combinations import CHOICE_KEYS, choice_text, varying
 from swebench.runner.formats import to_latex, to_markdown
 
 # Published discharge errors at t = 600 s, (L2 without dx weight, Linf). Reference data to
@@ -41,21 +43,21 @@ def paper_table(df: pd.DataFrame) -> pd.DataFrame:
 
     A run labelled differently from the paper's schemes (a kernel or h sensitivity run, say)
     is compared with the published value of its scheme, so every variant is measured
-    against the same reference.
+    against the same reference. A choice besides flux, kernel and h/dx that varies gets a
+    column before ``n``; runs that print alike (the same run in two sweeps) print once.
     """
+    placed = df[[case_of(s) is not None for s in df["scene"]]] if "scene" in df else df.iloc[:0]
+    # Choices beyond flux, kernel and h/dx get a column when they tell runs apart (a cfl sweep).
+    extra = [k for k in varying(placed, CHOICE_KEYS) if k not in COLUMNS]
     rows = []
-    for order, run in enumerate(df.to_dict("records")):
+    for order, run in enumerate(placed.to_dict("records")):
         case = case_of(run.get("scene"))
-        if case is None:
-            continue
-        label = run.get("label")
-        scheme = label if isinstance(label, str) and label else run.get("scheme")
-        paper = PAPER_TABLE.get((case, scheme)) or PAPER_TABLE.get((case, run.get("scheme")))
-        paper_l2, paper_linf = paper if paper else (math.nan, math.nan)
+        scheme = _table_scheme(run)
+        paper_l2, paper_linf = _published(case, run) or (math.nan, math.nan)
         l2, linf = _value(run, "l2_q"), _value(run, "linf_q")
         rows.append({
             "case": case, "scheme": scheme, "flux": _text(run.get("flux")), "kernel": _text(run.get("kernel")),
-            "h_ratio": _text(run.get("h_ratio")), "n": run.get("n"),
+            "h_ratio": _text(run.get("h_ratio")), **{k: choice_text(run.get(k)) for k in extra}, "n": run.get("n"),
             "l2": l2, "linf": linf, "l2dx": _value(run, "l2dx_q"),
             "paper_l2": paper_l2, "paper_linf": paper_linf,
             "dev_l2": (l2 - paper_l2) / paper_l2, "dev_linf": (linf - paper_linf) / paper_linf,
@@ -63,7 +65,36 @@ def paper_table(df: pd.DataFrame) -> pd.DataFrame:
             "_key": (CASES.index(case), _scheme_rank(scheme), order),
         })
     rows.sort(key=lambda r: r.pop("_key"))
-    return pd.DataFrame(rows, columns=list(COLUMNS))
+    columns = [*COLUMNS[:COLUMNS.index("n")], *extra, *COLUMNS[COLUMNS.index("n"):]]
+    table = pd.DataFrame(rows, columns=columns)
+    return table[~table.astype(str).duplicated()].reset_index(drop=True)
+
+
+def unplaced_runs(df: pd.DataFrame) -> list[str]:
+    """The runs the talk's table cannot place, each as "scheme on scene (n = N): why": a
+    scene that is not one of its cases (left out of the table), a scheme it has no
+    published value for (in the table, without one)."""
+    notes = []
+    for run in df.to_dict("records"):
+        case = case_of(run.get("scene"))
+        if case is None:
+            why = f"scene not in the table (its cases: {', '.join(_SCENES)})"
+        elif _published(case, run) is None:
+            why = f"no published value for this scheme (the talk's: {', '.join(PAPER_SCHEMES)})"
+        else:
+            continue
+        notes.append(f"{_table_scheme(run)} on {run.get('scene')} (n = {run.get('n')}): {why}")
+    return list(dict.fromkeys(notes))
+
+
+def _table_scheme(run: dict) -> str:
+    label = run.get("label")
+    return label if isinstance(label, str) and label else run.get("scheme")
+
+
+def _published(case: str, run: dict):
+    """(L2, Linf) published for the run's label or scheme on ``case``; None if there is none."""
+    return PAPER_TABLE.get((case, _table_scheme(run))) or PAPER_TABLE.get((case, run.get("scheme")))
 
 
 def _text(value) -> str:
@@ -85,6 +116,11 @@ def cmd_table(args) -> int:
 
     _, df = run_from_args(args)
     table = paper_table(df)
+    unplaced = unplaced_runs(df)
+    if unplaced:
+        print(f"swebench table: {len(unplaced)} run(s) not placed in the talk's table:", file=sys.stderr)
+        for note in unplaced:
+            print(f"  {note}", file=sys.stderr)
     if args.format == "latex":
         print(to_latex(table, group=("case",)), end="")
     else:

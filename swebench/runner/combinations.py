@@ -13,6 +13,9 @@ import pandas as pd
 # The plugin choices that tell two runs of a study apart (N aside).
 COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "layout",
                     "jitter", "cfl")
+# Every run choice that can tell two runs apart, N and the scene aside (t_end follows from
+# the scene; a row's "steps" is the count taken, not asked).
+CHOICE_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
 # The "off" value of an option (uniform layout, no jitter, no renormalisation): left out of
 # names, so that runs without the option keep their short names.
 OFF_VALUES = ("uniform", "0", "0.0", "False")

@@ -8,7 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from swebench.runner import options
-from swebench.runner.combinations import COMBINATION_KEYS, choice_text, varying
+from swebench.runner.combinations import CHOICE_KEYS, choice_text, varying
 from swebench.runner.formats import columns, integer, plain, seconds, to_markdown
 
 
@@ -74,11 +74,6 @@ def cmd_rerun(args) -> int:
     return 0 if same or not stored else 1
 
 
-# The run keys a summary shows when they vary within a scheme (the scene and N are always
-# shown; t_end follows from the scene; a row's "steps" is the count taken, not asked).
-SUMMARY_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
-
-
 def summary(df):
     """The main columns of a run table: the run (its label, or its scheme), the scene, every
     choice that tells runs apart, N, outcome, errors, cost, and the time-step halvings of
@@ -91,7 +86,7 @@ def summary(df):
         out["run"] = label.where(label.notna() & (label != ""), df["scheme"])
     if "scene" in df:
         out["scene"] = df["scene"]
-    for key in varying(df, SUMMARY_KEYS):
+    for key in varying(df, CHOICE_KEYS):
         out[key] = df[key].map(choice_text)
     for column in ("n", "status", "l2_q", "linf_q", "steps"):
         if column in df:
