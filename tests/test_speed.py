@@ -63,6 +63,7 @@ def test_speed_study_writes_table_and_figures(tmp_path):
     assert out.returncode == 0, out.stderr
     table = pd.read_csv(tmp_path / "results" / "wp" / "work_precision.csv")
     assert len(table) == 4 and set(table.combination) == {"hydrostatic-upwind", "sph-wb"}
+    assert (table.jobs == 1).all() and (table.cpu_loop > 0).all()
     for _, group in table.groupby("combination"):
         errors = group.sort_values("n").l2dx_q.to_numpy()
         assert errors[1] < errors[0]  # more particles, smaller error
@@ -103,3 +104,62 @@ def test_jittered_particles_take_the_general_neighbour_loop(registry, monkeypatc
     run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=100, steps=10, layout="jittered", jitter=0.3,
                   h_ratio=1.5), registry)
     assert seen == [{"NB_WIDTH": 0, "NEAREST_LATTICE": False}]
+
+
+# -- timings a figure can compare ----------------------------------------------------------
+
+def test_every_run_records_the_process_cpu_time_of_its_time_loop(registry):
+    cost = run(RunConfig(scene="goutal-sf", scheme="hydrostatic-upwind", n=200, steps=3000), registry).cost
+    # One process, one thread: its CPU time cannot exceed the wall time (timer resolution aside).
+    assert 0 < cost["cpu_loop"] <= cost["wall_loop"] + 1e-3
+
+
+def _synthetic_table():
+    """Two combinations with the same errors and costs (FV and SPH with nearest neighbours
+    coincide) and a third one: the case where labels of N overprinted."""
+    rows = []
+    for combination, factor in (("hydrostatic-upwind", 1.0), ("sph-wb", 1.0), ("sph-wb h_ratio=2.0", 3.0)):
+        for n in (50, 100, 200, 400):
+            rows.append({"combination": combination, "n": n, "cpu_loop": factor * 1e-4 * n, "wall_loop": 1e-4 * n,
+                         "l2dx_q": factor / n, "l2dx_h": 0.1 * factor / n, "jobs": 1})
+    return pd.DataFrame(rows)
+
+
+def test_work_precision_figure_labels_each_point_once_and_keeps_the_legend_off_the_data(tmp_path, monkeypatch):
+    from swebench.analysis import speed
+
+    figures = []
+    monkeypatch.setattr(speed, "save_figure", lambda fig, stem: figures.append(fig) or [])
+    speed.work_precision_figure(_synthetic_table(), tmp_path / "wp", "test")
+    fig = figures[0]
+    fig.canvas.draw()
+    axes = fig.axes[:2]
+    for ax in axes:
+        assert ax.get_xlabel() == speed.COST_LABEL
+        texts = [(t.get_text(), t.xy) for t in ax.texts]
+        assert all(text.count("N") == 1 for text, _ in texts)
+        # The first and last N of the two coinciding lines are labelled once, the third line's twice.
+        assert sorted(text for text, _ in texts) == ["N=400", "N=400", "N=50", "N=50"]
+        assert len(set(texts)) == len(texts)
+    legend = fig.legends[0]
+    box = legend.get_window_extent()
+    assert not any(box.overlaps(ax.get_window_extent()) for ax in axes)
+    assert "jobs = 1" in fig._suptitle.get_text()
+
+
+def test_timing_note_says_when_runs_were_timed_together():
+    from swebench.analysis.speed import timing_note
+
+    assert timing_note(pd.DataFrame({"jobs": [1, 1]})) == "timed one run at a time (jobs = 1)"
+    assert "contended" in timing_note(pd.DataFrame({"jobs": [1, 2]}))
+    assert "unknown" in timing_note(pd.DataFrame({"n": [1]}))
+
+
+def test_speed_times_one_run_at_a_time_unless_told(tmp_path):
+    import argparse
+
+    from swebench.analysis import speed
+
+    parser = argparse.ArgumentParser()
+    speed.configure_parser(parser)
+    assert parser.parse_args(["s.toml"]).jobs == 1 and parser.parse_args(["s.toml", "-j", "2"]).jobs == 2

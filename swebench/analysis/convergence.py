@@ -23,8 +23,8 @@ linf = max |e|. The talk's unweighted l2 grows with N and is left out.
 from __future__ import annotations
 
 import math
-import os
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -333,18 +333,12 @@ STORE_FOLDER = "converge-runs"
 
 def configure_parser(p) -> None:
     """Add the arguments of ``swebench converge`` to an argparse (sub)parser ``p``."""
-    p.add_argument("study", metavar="STUDY.toml", help="study file (e.g. studies/convergence.toml)")
+    options.add_run_options(p, stored=f"runs are stored in <results>/<study>/{STORE_FOLDER}/<key>/")
     p.add_argument("--format", choices=FORMATS, default="markdown",
                    help="markdown or latex: the wide table (error and EOC per norm, mean row); "
                         "csv: the tidy table (case, scheme, combination, ..., variable, norm, n, error, eoc)")
-    p.add_argument("-j", "--jobs", type=options.positive_int, default=os.cpu_count() or 1,
-                   help="parallel runs (default: the number of cores)")
     p.add_argument("--plot", metavar="PATH",
                    help="also draw log-log error plots: PATH-l1.png/.pdf, PATH-l2dx..., PATH-linf...")
-    p.add_argument("--results", default="results",
-                   help=f"results folder (default results/): runs are stored in <results>/<study>/{STORE_FOLDER}/<key>/")
-    p.add_argument("--force", action="store_true", help="rerun runs whose results are already stored")
-    p.add_argument("--no-store", action="store_true", help="neither read nor write stored runs")
     p.set_defaults(func=cmd_converge)
 
 
@@ -355,6 +349,8 @@ def cmd_converge(args) -> int:
     from swebench.runner.study import load_study
 
     study = load_study(args.study)
+    if getattr(args, "save_fields", False):
+        study.runs = [replace(config, save_fields=True) for config in study.runs]
     registry, plugins = options.registry_for(args, study)
     store = None
     if not getattr(args, "no_store", True):
@@ -362,8 +358,9 @@ def cmd_converge(args) -> int:
 
         store = ResultStore(Path(args.results) / study.name / STORE_FOLDER)
     df = run_study(study, registry, run_fn=run_with_regions, jobs=getattr(args, "jobs", 1),
-                   progress=getattr(args, "progress", True), plugins=plugins, store=store,
-                   force=getattr(args, "force", False))
+                   progress=not getattr(args, "quiet", False), plugins=plugins, store=store,
+                   force=getattr(args, "force", False), executor=getattr(args, "executor", "processes"),
+                   scheduler=getattr(args, "scheduler", None))
     tidy = convergence_table(df)
     fmt = getattr(args, "format", "markdown")
     if fmt == "csv":

@@ -56,7 +56,6 @@ on stderr.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import tomllib
 from concurrent.futures import ProcessPoolExecutor
@@ -328,7 +327,14 @@ def _init_worker(plugins):
 
 
 def _in_worker(config):
-    return stability_of(config, _worker_registry)
+    return _labelled_stability_of(config, _worker_registry)
+
+
+def _labelled_stability_of(config, registry) -> dict:
+    from swebench.runner.status import labelled
+
+    with labelled(config):  # status lines of its runs say which combination they belong to
+        return stability_of(config, registry)
 
 
 def _row_key(config, registry) -> str:
@@ -351,7 +357,7 @@ def _failed_row(config, exc) -> dict:
 
 
 def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: Path | None = None,
-                  force: bool = False) -> pd.DataFrame:
+                  force: bool = False, progress: bool = False) -> pd.DataFrame:
     """One row per combination of the study (a :class:`swebench.runner.study.Study` or a study file),
     in study order, columns :data:`COLUMNS`. The runs' ``cfl`` is ignored. With ``jobs > 1``
     the combinations go to worker processes that rebuild the registry from ``plugins``
@@ -359,9 +365,9 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
 
     With a ``store`` folder every row is written there (``<key>.json``) as soon as its
     combination is done, and a stored row is not computed again unless ``force``; a
-    combination that crashes gets a row with the error and the map goes on."""
+    combination that crashes gets a row with the error and the map goes on. ``progress``
+    shows a bar over the combinations on stderr."""
     import json
-    from concurrent.futures import as_completed
 
     from swebench.runner.study import Study, load_study
 
@@ -381,16 +387,37 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
                 if path.is_file():
                     rows[i] = json.loads(path.read_text())
 
+    todo = [i for i, row in enumerate(rows) if row is None]
+    bar = _progress_bar(progress, len(configs), len(configs) - len(todo))
+
     def finish(i: int, row: dict) -> None:
         rows[i] = row
         if store is not None and not str(row.get("reason_045", "")).startswith("error:"):
             tmp = paths[i].with_suffix(".tmp")
             tmp.write_text(json.dumps(row))
             tmp.replace(paths[i])
+        bar.update(1)
 
-    todo = [i for i, row in enumerate(rows) if row is None]
+    try:
+        _bisect_all(configs, todo, registry, jobs, list(study.plugins if plugins is None else plugins), finish)
+    finally:
+        bar.close()
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def _progress_bar(enabled: bool, total: int, done: int):
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=done, unit="combination", desc="stability", file=sys.stderr,
+                dynamic_ncols=True, disable=not enabled)
+
+
+def _bisect_all(configs, todo, registry, jobs, specs, finish) -> None:
+    """Bisect the combinations ``todo`` (indices into ``configs``), in worker processes
+    when ``jobs > 1``, and hand each row to ``finish``."""
+    from concurrent.futures import as_completed
+
     if jobs > 1 and len(todo) > 1:
-        specs = list(study.plugins if plugins is None else plugins)
         with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=_init_worker,
                                  initargs=(specs,)) as pool:
             futures = {pool.submit(_in_worker, configs[i]): i for i in todo}
@@ -403,10 +430,9 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
     else:
         for i in todo:
             try:
-                finish(i, stability_of(configs[i], registry))
+                finish(i, _labelled_stability_of(configs[i], registry))
             except Exception as exc:
                 finish(i, _failed_row(configs[i], exc))
-    return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
 def cfl_in_file(path) -> bool:
@@ -493,13 +519,10 @@ def configure_parser(p) -> None:
     p.add_argument("study", metavar="STUDY.toml", help="study file (e.g. studies/stability.toml); cfl is ignored")
     p.add_argument("--format", choices=FORMATS, default="markdown",
                    help="markdown: the map's main columns; csv: every column")
-    p.add_argument("-j", "--jobs", type=options.positive_int, default=os.cpu_count() or 1,
-                   help="combinations bisected in parallel (default: the number of cores)")
+    options.add_jobs_option(p, help="combinations bisected in parallel (default: the number of cores)")
     p.add_argument("--plot", metavar="PATH", help="also draw the heat map: PATH.png and PATH.pdf")
-    p.add_argument("--results", default="results",
-                   help="results folder (default results/): rows are stored in <results>/<study>/stability/")
-    p.add_argument("--force", action="store_true", help="recompute combinations whose rows are already stored")
-    p.add_argument("--no-store", action="store_true", help="neither read nor write stored rows")
+    options.add_store_options(p, stored="rows are stored in <results>/<study>/stability/")
+    options.add_quiet_option(p)
     p.set_defaults(func=cmd_stability)
 
 
@@ -514,7 +537,7 @@ def cmd_stability(args) -> int:
     registry, plugins = options.registry_for(args, study)
     store = None if getattr(args, "no_store", True) else Path(args.results) / study.name / "stability"
     df = stability_map(study, registry, jobs=getattr(args, "jobs", 1), plugins=plugins, store=store,
-                       force=getattr(args, "force", False))
+                       force=getattr(args, "force", False), progress=not getattr(args, "quiet", False))
     if getattr(args, "format", "markdown") == "csv":
         print(df.to_csv(index=False), end="")
     else:

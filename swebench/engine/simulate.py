@@ -99,11 +99,11 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
                    _halvings(config), *scratch, diag]
     _compile(module.sph_run, args, diag)
     t2 = time.perf_counter()
-    _drive(module.sph_run, args, len(head) + 2, diag, pairs.left.size + m, config.t_end, config.n)
+    cpu_loop = _drive(module.sph_run, args, len(head) + 2, diag, pairs.left.size + m, config.t_end, config.n)
     t3 = time.perf_counter()
 
     fields = Fields(x[lo:hi].copy(), h[lo:hi].copy(), q[lo:hi].copy(), z[lo:hi].copy(), ghosted.volume[lo:hi].copy())
-    cost = _cost(t0, t1, t2, t3, diag, config.n, pairs.left.size / config.n, args)
+    cost = _cost(t0, t1, t2, t3, diag, config.n, pairs.left.size / config.n, args, cpu_loop)
     result = _result(config, scene, fields, diag, cost, lo, h0, ghosted.volume[lo:hi])
     if flags["HX_VARIABLES"]:
         result.diagnostics["xbar_outside_range"] = int(diag[5])
@@ -151,11 +151,11 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
                    _halvings(config), *scratch, diag]
     _compile(module.fv_run, args, diag)
     t2 = time.perf_counter()
-    _drive(module.fv_run, args, len(head) + 2, diag, 2 * n, config.t_end, n)
+    cpu_loop = _drive(module.fv_run, args, len(head) + 2, diag, 2 * n, config.t_end, n)
     t3 = time.perf_counter()
 
     fields = Fields(xr.copy(), h[1:-1].copy(), q[1:-1].copy(), z0.copy(), np.full(n, dx))
-    cost = _cost(t0, t1, t2, t3, diag, n, (n + 1) / n, args)
+    cost = _cost(t0, t1, t2, t3, diag, n, (n + 1) / n, args, cpu_loop)
     return _result(config, scene, fields, diag, cost, 1, h0, np.full(n, dx))
 
 
@@ -187,19 +187,21 @@ CHUNK_WORK = 5e7  # pair-steps per call of the loop: about a second
 STATUS_EVERY = 5.0  # seconds between status lines of a long run
 
 
-def _drive(loop, args, stop_index, diag, work_per_step, t_end, n) -> None:
-    """Call the compiled loop in chunks until it stops, logging a status line now and then.
+def _drive(loop, args, stop_index, diag, work_per_step, t_end, n) -> float:
+    """Call the compiled loop in chunks until it stops, logging a status line now and then;
+    return the process CPU time it took (unlike wall time, not inflated by other processes).
 
     Returning to Python between chunks lets Ctrl-C through and reports progress, at a cost
     of one call per ~1e8 pair-steps.
     """
     chunk = max(1, int(CHUNK_WORK / max(work_per_step, 1.0)))
     started = last = time.perf_counter()
+    cpu_started = time.process_time()
     while True:
         args[stop_index] = int(diag[0]) + chunk
         loop(*args)
         if int(diag[2]) != 0:
-            return
+            return time.process_time() - cpu_started
         now = time.perf_counter()
         if now - last >= STATUS_EVERY:
             last = now
@@ -230,14 +232,15 @@ def _kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
     return dkernel
 
 
-def _cost(t0, t1, t2, t3, diag, n, pairs_per_particle, loop_args) -> dict:
-    """Wall times (setup, compilation or cache load, time loop), cost per particle-step, the
-    memory the loop works on (every array it is given) and the process's peak memory."""
+def _cost(t0, t1, t2, t3, diag, n, pairs_per_particle, loop_args, cpu_loop=math.nan) -> dict:
+    """Wall times (setup, compilation or cache load, time loop), the time loop's process CPU
+    time, cost per particle-step, the memory the loop works on (every array it is given) and
+    the process's peak memory."""
     steps = int(diag[0])
     loop = t3 - t2
     memory = sum(a.nbytes for a in loop_args if isinstance(a, np.ndarray))
     return {"steps": steps, "wall_setup": t1 - t0, "wall_compile": t2 - t1, "wall_loop": loop,
-            "wall_total": t3 - t0, "ns_per_particle_step": 1e9 * loop / (n * steps) if steps else math.nan,
+            "wall_total": t3 - t0, "cpu_loop": cpu_loop, "ns_per_particle_step": 1e9 * loop / (n * steps) if steps else math.nan,
             "pairs_per_particle": pairs_per_particle, "memory_mb": memory / 2**20,
             "max_rss_mb": max_rss_mb()}
 

@@ -12,8 +12,10 @@ from swebench.runner.combinations import CHOICE_KEYS, choice_text, varying
 from swebench.runner.formats import columns, integer, plain, seconds, to_markdown
 
 
-def run_from_args(args):
-    """Load the study named on the command line, run it through the store, return both."""
+def run_from_args(args, run_fn=None, store_folder: str = "runs"):
+    """Load the study named on the command line, run it (with ``run_fn``, default
+    :func:`swebench.runner.run.run`) through the store in ``<results>/<study>/<store_folder>``,
+    return both."""
     from swebench.runner.execute import run_study
     from swebench.runner.store import ResultStore
     from swebench.runner.study import load_study
@@ -22,8 +24,8 @@ def run_from_args(args):
     if args.save_fields:
         study.runs = [replace(config, save_fields=True) for config in study.runs]
     registry, plugins = options.registry_for(args, study)
-    store = None if args.no_store else ResultStore(Path(args.results) / study.name / "runs")
-    df = run_study(study, registry, jobs=args.jobs, progress=not args.quiet, plugins=plugins, store=store,
+    store = None if args.no_store else ResultStore(Path(args.results) / study.name / store_folder)
+    df = run_study(study, registry, run_fn=run_fn, jobs=args.jobs, progress=not args.quiet, plugins=plugins, store=store,
                    force=args.force, executor=args.executor, scheduler=args.scheduler)
     return study, df
 

@@ -40,22 +40,30 @@ def default_jobs() -> int:
     return os.cpu_count() or 1
 
 
-def add_jobs_option(p) -> None:
-    p.add_argument("-j", "--jobs", type=positive_int, default=default_jobs(),
-                   help="parallel runs (default: the number of cores)")
+def add_jobs_option(p, default: int | None = None, help: str = "parallel runs (default: the number of cores)") -> None:
+    p.add_argument("-j", "--jobs", type=positive_int, default=default or default_jobs(), help=help)
 
 
-def add_run_options(p) -> None:
+def add_quiet_option(p) -> None:
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no status lines")
+
+
+def add_store_options(p, stored: str = "runs are stored in <results>/<study>/runs/<key>/") -> None:
+    """--results, --force and --no-store of a command that stores what it computes."""
+    p.add_argument("--results", default="results", help=f"results folder (default results/): {stored}")
+    p.add_argument("--force", action="store_true", help="recompute what is already stored")
+    p.add_argument("--no-store", action="store_true", help="neither read nor write stored results")
+
+
+def add_run_options(p, stored: str = "runs are stored in <results>/<study>/runs/<key>/",
+                    jobs: int | None = None, jobs_help: str = "parallel runs (default: the number of cores)") -> None:
     """The options of every command that runs a study file through the store."""
     p.add_argument("study", metavar="STUDY.toml")
-    add_jobs_option(p)
-    p.add_argument("--results", default="results",
-                   help="results folder (default results/): runs are stored in <results>/<study>/runs/<key>/")
-    p.add_argument("--force", action="store_true", help="rerun runs whose results are already stored")
-    p.add_argument("--no-store", action="store_true", help="neither read nor write stored runs")
+    add_jobs_option(p, jobs, jobs_help)
+    add_store_options(p, stored)
     p.add_argument("--save-fields", action="store_true",
                    help="also store each run's final fields (x, h, q, z, volume) as fields.npz")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no status lines")
+    add_quiet_option(p)
     p.add_argument("--executor", choices=("processes", "serial", "dask"), default="processes",
                    help="where runs go: local processes (default), this process, or a Dask cluster")
     p.add_argument("--scheduler", metavar="ADDRESS",

@@ -8,13 +8,15 @@ from __future__ import annotations
 from swebench.core.config import RunConfig
 from swebench.core.errors import SwebenchError
 from swebench.core.result import RunResult
+from swebench.runner.status import labelled
 
 
 def run_one(run_fn, config: RunConfig, resolved: RunConfig, where: str, registry) -> dict:
     if run_fn is None:
         from swebench.runner.run import run as run_fn  # imported late: the engine is heavy
     try:
-        return run_fn(config, registry).record()
+        with labelled(resolved):  # its status lines say which run they belong to
+            return run_fn(config, registry).record()
     except SwebenchError as exc:
         raise type(exc)(f"{where}: {exc}") from exc
     except Exception as exc:
