@@ -310,6 +310,7 @@ def test_the_table_names_the_runs_it_cannot_place(monkeypatch, capsys):
     out, err = capsys.readouterr()
     assert "2 run(s) not placed in the talk's table" in err and "sph-wb on dam-break" in err
     assert "dam-break" not in out and out.count("| TF ") == 2
+    assert out.endswith(" |\n")  # the Markdown table ends with a newline
 
 
 def test_the_table_prints_each_run_once_and_shows_a_choice_that_varies():

@@ -8,7 +8,10 @@ exit code 2.
 from __future__ import annotations
 
 import argparse
+import difflib
 import logging
+import re
+import shutil
 import sys
 
 from swebench.core.errors import PluginError, SwebenchError
@@ -19,12 +22,33 @@ from swebench.runner.formats import columns
 
 def cmd_plugins(args) -> int:
     registry, _ = options.registry_for(args)
-    rows = [(e.kind, e.name, e.summary, e.origin) for e in registry.entries(args.kind)]
-    print(columns(("kind", "name", "summary", "origin"), rows) if rows else "no plugins registered")
+    entries = registry.entries(args.kind)
+    if args.long:
+        rows = [(e.kind, e.name, e.summary, e.origin) for e in entries]
+        print(columns(("kind", "name", "summary", "origin"), rows) if rows else "no plugins registered")
+    else:
+        rows = [(e.kind, e.name, e.summary) for e in entries]
+        print(_fitted(("kind", "name", "summary"), rows) if rows else "no plugins registered")
     if registry.broken:
         print(f"\nbroken plugins ({len(registry.broken)}):")
-        print(columns(("name", "origin", "error"), registry.broken))
+        print(columns(("name", "origin", "error"), registry.broken) if args.long
+              else _fitted(("name", "error"), [(name, error) for name, _, error in registry.broken]))
     return 0
+
+
+def _fitted(header, rows) -> str:
+    """Columns that fit the terminal (100 columns when it is not one): every column whole
+    but the last, which is cut with "..." where it would overflow."""
+    width = shutil.get_terminal_size((100, 24)).columns
+    rows = [tuple(str(c) for c in row) for row in rows]
+    lead = sum(max(len(h), *(len(r[i]) for r in rows)) + 2 for i, h in enumerate(header[:-1]))
+    room = max(width - lead, 20)
+    return columns(header, [(*r[:-1], _cut(r[-1], room)) for r in rows])
+
+
+def _cut(text: str, width: int) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= width else text[:width - 3].rstrip() + "..."
 
 
 def cmd_show(args) -> int:
@@ -35,6 +59,7 @@ def cmd_show(args) -> int:
 
 def _configure_plugins(p) -> None:
     p.add_argument("--kind", choices=KINDS)
+    p.add_argument("--long", action="store_true", help="whole summaries and each plugin's origin")
 
 
 def _configure_show(p) -> None:
@@ -62,27 +87,92 @@ def _commands():
          convergence.configure_parser, convergence.cmd_converge),
         ("rerun", "rerun one stored run from its saved configuration and compare",
          commands.configure_rerun, commands.cmd_rerun),
-        ("speed", "run a study and draw its work-precision plot (error against wall time)",
+        ("speed", "time a study's runs one at a time and draw its work-precision plot (error against CPU time)",
          speed.configure_parser, speed.cmd_speed),
         ("bench", "benchmark the engine: cost per particle-step, scaling, table wall time (CSV)",
          bench.configure_parser, bench.cmd_bench),
     )
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors suggest the close option or command (argparse does
+    not before Python 3.14) and come with the subcommand's usage."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_known_args(args, namespace)
+
+    def error(self, message):
+        commands = self._subcommands()
+        unknown = re.match(r"unrecognized arguments: (.*)", message)
+        if unknown and commands:
+            # The top parser reports the subcommand's unknown options: say it in its name.
+            command = next((a for a in getattr(self, "_argv", []) if a in commands), None)
+            if command is not None:
+                commands[command].error(message)
+        super().error(message + self._suggestion(message, commands))
+
+    def _suggestion(self, message: str, commands) -> str:
+        unknown = re.match(r"unrecognized arguments: (.*)", message)
+        if unknown:
+            known = [s for action in self._actions for s in action.option_strings]
+            words = [w.split("=")[0] for w in unknown.group(1).split() if w.startswith("-")]
+        else:
+            choice = re.search(r"invalid choice: '([^']*)'", message)
+            known = list(commands) if choice and commands else []
+            words = [choice.group(1)] if choice else []
+        for word in words:
+            close = difflib.get_close_matches(word, known, n=1, cutoff=0.6)
+            if close:
+                return f" (did you mean {close[0]}?)"
+        return ""
+
+    def _subcommands(self) -> dict:
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                return dict(action.choices)
+        return {}
+
+
+def _version() -> str:
+    from importlib import metadata
+
+    from swebench.core.version import __version__
+
+    def version_of(name):
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+
+    # Short enough for argparse not to wrap it.
+    return (f"swebench {__version__} (shallowbench; Python {sys.version.split()[0]}, "
+            f"NumPy {version_of('numpy')}, Numba {version_of('numba')})")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="swebench", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    parser = Parser(prog="swebench", description="Compare numerical schemes for the 1D shallow-water equations: "
+                                                 "list and document plugins, run studies, print the talk's table.",
+                    epilog="`swebench` alone prints this help (exit 0); `swebench COMMAND -h` a command's.")
+    parser.add_argument("--version", action="version", version=_version())
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, help, configure, func in _commands():
         p = sub.add_parser(name, help=help, description=help)
         p.add_argument("--plugin", action="append", default=[], metavar="P",
                        help="plugin file (x.py) or module to load; repeatable")
         configure(p)
+        if "-q" not in p._option_string_actions:
+            options.add_quiet_option(p)  # -q is common to every command: no status lines
         p.set_defaults(func=func)
     return parser
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:  # bare `swebench`: what it can do
+        parser.print_help()
+        return 0
     # Status lines of long runs (swebench.run) go to stderr unless -q.
     logging.basicConfig(level=logging.WARNING if getattr(args, "quiet", False) else logging.INFO,
                         format="swebench: %(message)s", stream=sys.stderr)
@@ -94,6 +184,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("swebench: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head`: the reader has all it wants
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit's flush
+        return 0
 
 
 def _with_broken_note(exc: SwebenchError) -> str:
