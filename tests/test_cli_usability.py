@@ -115,3 +115,18 @@ def test_stability_shows_progress_over_combinations_and_q_silences_it(tmp_path, 
     assert "stability" in err and "1/1" in err
     assert main(["stability", str(study), "-j", "1", "-q", "--results", str(tmp_path / "results")]) == 0
     assert capsys.readouterr().err == ""
+
+
+# -- tests write only to temporary folders -------------------------------------------------
+
+def test_the_tree_check_sees_a_file_written_into_the_repository():
+    from conftest import ROOT, tree_snapshot, tree_writes
+
+    before = tree_snapshot()
+    probe = ROOT / "tree-check-probe.json"
+    try:
+        probe.write_text("{}")
+        assert tree_writes(before, tree_snapshot()) == ["tree-check-probe.json"]
+    finally:
+        probe.unlink()
+    assert tree_writes(before, tree_snapshot()) == []

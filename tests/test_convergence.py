@@ -149,7 +149,7 @@ def test_command_prints_csv_markdown_latex_and_draws(tmp_path, capsys):
     path = write_study(tmp_path, sweeps(["dam-break", "ritter"], [50, 100]))
     parser = argparse.ArgumentParser()
     cv.configure_parser(parser)
-    args = parser.parse_args([str(path), "--format", "csv", "-j", "1"])
+    args = parser.parse_args([str(path), "--format", "csv", "-j", "1", "--results", str(tmp_path / "results")])
     assert args.func is cv.cmd_converge and args.plot is None
     assert cv.cmd_converge(args) == 0
     csv = pd.read_csv(io.StringIO(capsys.readouterr().out))
