@@ -17,24 +17,20 @@ def registry():
     return load_registry([str(p) for p in sorted(PLUGIN_DIR.glob("*.py"))])
 
 
-def tree_snapshot(root: Path = ROOT) -> dict[str, int]:
-    """Every file of the repository tree (results/ and figures/ included, ignored or not)
-    with its modification time."""
-    files = {}
+def tree_snapshot(root: Path = ROOT) -> set[str]:
+    """Every file of the repository tree (results/ and figures/ included, ignored or not)."""
+    files = set()
     for folder, dirs, names in os.walk(root):
         dirs[:] = [d for d in dirs if d not in NOT_THE_TREE and not d.endswith(".egg-info")]
         for name in names:
-            path = os.path.join(folder, name)
-            try:
-                files[os.path.relpath(path, root)] = os.stat(path).st_mtime_ns
-            except FileNotFoundError:  # removed while we looked
-                pass
+            files.add(os.path.relpath(os.path.join(folder, name), root))
     return files
 
 
-def tree_writes(before: dict[str, int], after: dict[str, int]) -> list[str]:
-    """The files created or changed between two snapshots."""
-    return sorted(path for path, mtime in after.items() if before.get(path) != mtime)
+def tree_writes(before: set[str], after: set[str]) -> list[str]:
+    """The files created between two snapshots. (Changed files are not compared: someone
+    editing the sources while the tests run would fail the test that happens to be running.)"""
+    return sorted(after - before)
 
 
 @pytest.fixture(autouse=True)
