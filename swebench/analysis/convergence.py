@@ -33,7 +33,7 @@ import pandas as pd
 from swebench.core import exact
 from swebench.core.metrics import norms
 from swebench.runner import options
-from swebench.runner.combinations import combination_of, present, varying  # noqa: F401 (combination_of: re-exported)
+from swebench.runner.combinations import combination_of, present, varying
 from swebench.runner.formats import to_latex
 
 NORMS = ("l1", "l2dx", "linf")

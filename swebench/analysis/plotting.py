@@ -1,5 +1,5 @@
-"""What every figure of the analyses shares: the Agg backend, saving as PNG and PDF, and the
-labels that tell a study's combinations apart."""
+"""What every figure of the analyses shares: the Agg backend and saving as PNG and PDF (the
+labels that tell a study's combinations apart are in :mod:`swebench.runner.combinations`)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,6 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from swebench.runner.combinations import (COMBINATION_KEYS, combination_label,  # noqa: E402,F401
-                                          varying_keys)
 
 
 def save_figure(fig, path_stem, **savefig) -> list[Path]:

@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from swebench.analysis.plotting import combination_label, plt, save_figure, varying_keys
+from swebench.analysis.plotting import plt, save_figure
 from swebench.runner import options
+from swebench.runner.combinations import combination_label, varying_keys
 from swebench.runner.commands import run_from_args
 from swebench.runner.formats import integer, to_markdown
 
