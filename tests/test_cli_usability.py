@@ -130,3 +130,13 @@ def test_the_tree_check_sees_a_file_written_into_the_repository():
     finally:
         probe.unlink()
     assert tree_writes(before, tree_snapshot()) == []
+
+
+def test_a_mistyped_option_is_named_even_when_another_error_comes_first(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--resluts"])  # the study is missing too
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert "required: STUDY.toml" in err and "did you mean --results?" in err
+    with pytest.raises(SystemExit):
+        main(["run", "--res", "r"])  # an accepted abbreviation is no typo
+    assert "did you mean" not in capsys.readouterr().err

@@ -113,14 +113,14 @@ class Parser(argparse.ArgumentParser):
         super().error(message + self._suggestion(message, commands))
 
     def _suggestion(self, message: str, commands) -> str:
-        unknown = re.match(r"unrecognized arguments: (.*)", message)
-        if unknown:
-            known = [s for action in self._actions for s in action.option_strings]
-            words = [w.split("=")[0] for w in unknown.group(1).split() if w.startswith("-")]
+        choice = re.search(r"invalid choice: '([^']*)'", message)
+        if choice and commands:
+            known, words = list(commands), [choice.group(1)]
         else:
-            choice = re.search(r"invalid choice: '([^']*)'", message)
-            known = list(commands) if choice and commands else []
-            words = [choice.group(1)] if choice else []
+            # Any error (a missing argument, say) may come with a mistyped option: name it.
+            known = [s for action in self._actions for s in action.option_strings]
+            words = [w.split("=")[0] for w in getattr(self, "_argv", []) if re.match(r"-[^\d.]", w)]
+            words = [w for w in words if not any(k.startswith(w) for k in known)]  # abbreviations are fine
         for word in words:
             close = difflib.get_close_matches(word, known, n=1, cutoff=0.6)
             if close:
