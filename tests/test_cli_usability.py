@@ -140,3 +140,28 @@ def test_a_mistyped_option_is_named_even_when_another_error_comes_first(capsys):
     with pytest.raises(SystemExit):
         main(["run", "--res", "r"])  # an accepted abbreviation is no typo
     assert "did you mean" not in capsys.readouterr().err
+
+
+def test_status_lines_are_written_around_the_progress_bar(monkeypatch):
+    import tqdm
+
+    from swebench.cli.main import StatusHandler
+
+    written = []
+    monkeypatch.setattr(tqdm.tqdm, "write", classmethod(lambda cls, text, file=None, **kw: written.append(text)))
+    handler = StatusHandler()
+    handler.setFormatter(logging.Formatter("swebench: %(message)s"))
+    handler.handle(logging.LogRecord("swebench.run", logging.INFO, __file__, 1, "t = %.6g", (45.3,), None))
+    assert written == ["swebench: t = 45.3"]
+
+
+def test_a_worker_process_writes_status_lines_plainly(monkeypatch, capsys):
+    import tqdm
+
+    from swebench.cli.main import StatusHandler
+
+    monkeypatch.setattr(tqdm.tqdm, "write", classmethod(lambda cls, *a, **kw: pytest.fail("redrew a stale bar")))
+    handler = StatusHandler()
+    handler.pid = -1  # as in a process forked after the handler was made
+    handler.handle(logging.LogRecord("swebench.run", logging.INFO, __file__, 1, "t = 1", (), None))
+    assert capsys.readouterr().err == "t = 1\n"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import logging
+import os
 import re
 import shutil
 import sys
@@ -134,6 +135,27 @@ class Parser(argparse.ArgumentParser):
         return {}
 
 
+class StatusHandler(logging.Handler):
+    """Log lines on stderr through tqdm, which lifts the command's progress bar above them
+    instead of breaking it in two. A forked worker process writes them plainly: its copy of
+    the bar is stale and must not be redrawn."""
+
+    def __init__(self):
+        super().__init__()
+        self.pid = os.getpid()
+
+    def emit(self, record: logging.LogRecord) -> None:
+        from tqdm import tqdm
+
+        try:
+            if os.getpid() == self.pid:
+                tqdm.write(self.format(record), file=sys.stderr)
+            else:
+                print(self.format(record), file=sys.stderr, flush=True)
+        except Exception:
+            self.handleError(record)
+
+
 def _version() -> str:
     from importlib import metadata
 
@@ -175,7 +197,7 @@ def main(argv=None) -> int:
         return 0
     # Status lines of long runs (swebench.run) go to stderr unless -q.
     logging.basicConfig(level=logging.WARNING if getattr(args, "quiet", False) else logging.INFO,
-                        format="swebench: %(message)s", stream=sys.stderr)
+                        format="swebench: %(message)s", handlers=[StatusHandler()])
     try:
         return args.func(args)
     except SwebenchError as exc:
@@ -185,8 +207,6 @@ def main(argv=None) -> int:
         print("swebench: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # output piped into `head`: the reader has all it wants
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit's flush
         return 0
 
