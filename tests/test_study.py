@@ -331,3 +331,67 @@ def test_markdown_uses_three_digits_and_signed_percentages():
     assert lines[0].split("|")[1:-1] == [" case ", "   n ", "       l2 ", " dev_l2 ", " linf "]
     assert "5.98E-02" in lines[2] and "+1.2 %" in lines[2] and "200" in lines[2]
     assert set(lines[1]) <= set("|-:")
+
+
+# -- the run summary -----------------------------------------------------------------------
+
+def _row(diagnostics=None, **choices) -> dict:
+    config = RunConfig(**{"scene": "goutal-tf", "scheme": "sph-wb", "n": 200, "flux": "hll",
+                          "kernel": "cubic-spline", "h_ratio": 1.0, **choices})
+    return RunResult(config=config.as_dict(), status="ok", metrics={"l2_q": 0.05, "linf_q": 0.02},
+                     cost={"steps": 600, "wall_total": 0.5}, diagnostics=diagnostics or {}).record()
+
+
+def test_the_summary_shows_every_choice_that_varies():
+    from swebench.runner.commands import summary
+
+    rows = pd.DataFrame([_row(flux="hll"), _row(flux="rusanov"), _row(h_ratio=1.5),
+                         _row(layout="jittered", jitter=0.1), _row(cfl=0.9)])
+    table = summary(rows)
+    for key in ("flux", "h_ratio", "layout", "jitter", "cfl"):
+        assert key in table.columns, key
+    assert "kernel" not in table.columns  # the same for every run
+    assert list(table["flux"][:2]) == ["hll", "rusanov"] and table["h_ratio"][2] == "1.5"
+    body = to_markdown(table).splitlines()[2:]
+    assert len(set(body)) == len(body)  # no two runs print alike
+
+
+def test_the_summary_shows_time_step_halvings_only_when_a_run_needed_them():
+    from swebench.runner.commands import summary
+
+    calm = pd.DataFrame([_row({"dt_reductions": 0}), _row({"dt_reductions": 0}, flux="rusanov")])
+    assert "dt_halvings" not in summary(calm).columns
+    halved = pd.DataFrame([_row({"dt_reductions": 0}), _row({"dt_reductions": 3}, flux="rusanov")])
+    assert list(summary(halved)["dt_halvings"]) == [0, 3]
+
+
+def test_markdown_ends_with_a_newline():
+    assert to_markdown(pd.DataFrame({"case": ["TF"], "n": [200]})).endswith(" |\n")
+
+
+# -- runs the talk's table cannot place ----------------------------------------------------
+
+def test_the_table_names_the_runs_it_cannot_place(monkeypatch, capsys):
+    from swebench.analysis import tables
+    from swebench.runner import commands
+
+    df = pd.DataFrame([_row(), _row(scene="dam-break"), _row(scheme="hydrostatic-reconstruction", kernel=None,
+                                                             h_ratio=None)])
+    notes = tables.unplaced_runs(df)
+    assert len(notes) == 2
+    assert notes[0].startswith("sph-wb on dam-break (n = 200): scene not in the table")
+    assert notes[1].startswith("hydrostatic-reconstruction on goutal-tf (n = 200): no published value")
+    monkeypatch.setattr(commands, "run_from_args", lambda args: (None, df))
+    assert tables.cmd_table(SimpleNamespace(format="markdown")) == 0
+    out, err = capsys.readouterr()
+    assert "2 run(s) not placed in the talk's table" in err and "sph-wb on dam-break" in err
+    assert "dam-break" not in out and out.count("| TF ") == 2
+    assert out.endswith(" |\n")  # the Markdown table ends with a newline
+
+
+def test_the_table_prints_each_run_once_and_shows_a_choice_that_varies():
+    df = pd.DataFrame([_row(), _row(), _row(cfl=0.9)])
+    table = paper_table(df)
+    assert len(table) == 2 and list(table["cfl"]) == ["0.45", "0.9"]
+    assert list(table.columns).index("cfl") == list(table.columns).index("n") - 1
+    assert "cfl" not in paper_table(df.iloc[:2]).columns

@@ -10,11 +10,14 @@ from dataclasses import replace
 from pathlib import Path
 
 from swebench.runner import options
+from swebench.runner.combinations import CHOICE_KEYS, choice_text, varying
 from swebench.runner.formats import columns, integer, seconds, to_markdown
 
 
-def run_from_args(args):
-    """Load the study named on the command line, run it through the store, return both."""
+def run_from_args(args, run_fn=None, store_folder: str = "runs"):
+    """Load the study named on the command line, run it (with ``run_fn``, default
+    :func:`swebench.runner.run.run`) through the store in ``<results>/<study>/<store_folder>``,
+    return both."""
     from swebench.runner.execute import run_study
     from swebench.runner.store import ResultStore
     from swebench.runner.study import load_study
@@ -23,8 +26,8 @@ def run_from_args(args):
     if args.save_fields:
         study.runs = [replace(config, save_fields=True) for config in study.runs]
     registry, plugins = options.registry_for(args, study)
-    store = None if args.no_store else ResultStore(Path(args.results) / study.name / "runs")
-    df = run_study(study, registry, jobs=args.jobs, progress=not args.quiet, plugins=plugins, store=store,
+    store = None if args.no_store else ResultStore(Path(args.results) / study.name / store_folder)
+    df = run_study(study, registry, run_fn=run_fn, jobs=args.jobs, progress=not args.quiet, plugins=plugins, store=store,
                    force=args.force, executor=args.executor, scheduler=args.scheduler)
     return study, df
 
@@ -39,8 +42,8 @@ def cmd_run(args) -> int:
 
     study, df = run_from_args(args)
     path = write_csv(df, args.output or Path(args.results) / f"{study.name}.csv")
-    print(to_markdown(summary(df), formats={"n": integer, "steps": integer, "wall": seconds}))
-    print(f"\n{len(df)} runs, {int((df.get('status') == 'ok').sum()) if len(df) else 0} ok; "
+    print(to_markdown(summary(df), formats={"n": integer, "steps": integer, "dt_halvings": integer, "wall": seconds}))
+    print(f"{len(df)} runs, {int((df.get('status') == 'ok').sum()) if len(df) else 0} ok; "
           f"results written to {path}")
     return 0
 
@@ -95,7 +98,7 @@ def cmd_rerun(args) -> int:
 
 def _reproducible(column: str) -> bool:
     """Timings and memory change from run to run; the run key names the folder."""
-    return not (column == "run_key" or column.startswith(("wall", "ns_per_", "us_per_")) or column.endswith("_mb"))
+    return not (column == "run_key" or column.startswith(("wall", "cpu_", "ns_per_", "us_per_")) or column.endswith("_mb"))
 
 
 def _agree(stored, rerun, rtol: float) -> bool:
@@ -132,16 +135,25 @@ def _tolerance_text(rtol: float) -> str:
 
 
 def summary(df):
-    """The main columns of a run table; the label stands in for the scheme when set."""
+    """The main columns of a run table: the run (its label, or its scheme), the scene, every
+    choice that tells runs apart, N, outcome, errors, cost, and the time-step halvings of
+    runs that needed them; the reason where a run failed."""
     import pandas as pd
 
     out = pd.DataFrame(index=df.index)
     if "scheme" in df:
         label = df["label"] if "label" in df else pd.Series(None, index=df.index)
         out["run"] = label.where(label.notna() & (label != ""), df["scheme"])
-    for column in ("scene", "n", "status", "l2_q", "linf_q", "steps"):
+    if "scene" in df:
+        out["scene"] = df["scene"]
+    for key in varying(df, CHOICE_KEYS):
+        out[key] = df[key].map(choice_text)
+    for column in ("n", "status", "l2_q", "linf_q", "steps"):
         if column in df:
             out[column] = df[column]
+    halvings = pd.to_numeric(df.get("diag_dt_reductions"), errors="coerce") if "diag_dt_reductions" in df else None
+    if halvings is not None and (halvings.fillna(0) > 0).any():
+        out["dt_halvings"] = halvings
     wall = [c for c in df.columns if str(c).startswith("wall")]
     if wall:
         out["wall"] = df["wall_total" if "wall_total" in wall else wall[0]]
