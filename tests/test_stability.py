@@ -157,13 +157,13 @@ def test_perturbation_keeps_dry_points_dry(registry):
     assert 0 < np.abs(hp - h)[~dry].max() <= stability.PERTURBATION * h.max()
 
 
-def test_a_halved_time_step_fails_the_run_when_asked(registry):
-    # Measured: FV HLL on the dam break at CFL 1.5 halves dt 4 times (n = 100).
-    config = RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, **FV)
+def test_a_negative_depth_fails_the_run_unless_halvings_are_allowed(registry):
+    # Measured: FV HLL on the dam break at CFL 1.5 halves dt 4 times (n = 100) when allowed.
+    config = RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, max_dt_halvings=None, **FV)
     assert run(config, registry).ok and run(config, registry).diagnostics["dt_reductions"] > 0
-    stopped = run(RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, max_dt_halvings=0, **FV), registry)
-    assert not stopped.ok and stopped.reason.startswith("time step halved")
-    assert stopped.diagnostics["dt_reductions"] == 1 and stopped.t_reached < 0.05
+    stopped = run(RunConfig(scene="dam-break", n=100, flux="hll", cfl=1.5, **FV), registry)
+    assert not stopped.ok and stopped.reason.startswith("negative depth at x = ")
+    assert stopped.diagnostics["dt_reductions"] == 0 and stopped.t_reached < 0.05
 
 
 def test_rows_are_stored_and_not_computed_again(registry, tmp_path, monkeypatch):

@@ -13,7 +13,7 @@ A *combination* is a run configuration without ``cfl`` (a study run, see
   status ``"ok"`` (the scheme did not stop: no NaN, no negative depth it could not avoid,
   no vanishing time step); no time-step halving (the engine halves dt rather than accept a
   negative depth, which would otherwise hide an unstable CFL; bisection runs use
-  ``max_dt_halvings = 0`` and stop at the first one); final h and q finite; min h >= 0; no
+  ``max_dt_halvings = 0``, so a negative depth fails them); final h and q finite; min h >= 0; no
   blow-up: max|q| <= :data:`BLOWUP_FACTOR` (10) x q_scale and max h <= 10 x max h_0, where
   q_scale = max(max|q_0|, max|q_exact(t_end)| (scenes with an exact solution),
   max h_0 * sqrt(g max h_0)) (the last term keeps the scale non-zero on a lake at rest);
@@ -287,7 +287,7 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
 
     max_cfl = bisect_threshold(stable)
     ref = run_at(REFERENCE_CFL)
-    if not ref.ok and ref.reason.startswith("time step halved"):
+    if not ref.ok and ref.reason.startswith("negative depth"):
         # The CFL 0.45 columns describe the whole run, halvings allowed.
         ref = run_fn(replace(limited(REFERENCE_CFL), max_dt_halvings=None), registry)
     ok_ref = ref.ok and ref.fields is not None

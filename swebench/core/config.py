@@ -41,7 +41,11 @@ class RunConfig:
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000
-    max_dt_halvings: int | None = None
+    # Halving dt on a negative depth changes the scheme: opt-in (None: no limit).
+    max_dt_halvings: int | None = 0
+    # A constant added to the topography everywhere, the initial depth kept: the same
+    # physical problem, so any change of the results is the scheme's datum dependence.
+    datum: float = 0.0
     steady_tol: float | None = None
     steps: int | None = None
     save_fields: bool = False
@@ -92,11 +96,14 @@ class RunConfig:
         if self.steps is not None and (not isinstance(self.steps, int) or isinstance(self.steps, bool)
                                        or self.steps <= 0):
             bad("steps", "a positive integer (run exactly this many steps, ignoring t_end)")
+        if not _is_number(self.datum):
+            bad("datum", "a finite number (added to the topography, the initial depth kept)")
         if not isinstance(self.max_steps, int) or self.max_steps <= 0:
             bad("max_steps", "a positive integer")
         if self.max_dt_halvings is not None and (not isinstance(self.max_dt_halvings, int)
                                                  or isinstance(self.max_dt_halvings, bool) or self.max_dt_halvings < 0):
-            bad("max_dt_halvings", "a non-negative integer (fail once the time step was halved more often)")
+            bad("max_dt_halvings", "a non-negative integer (how often a run may halve the time step to avoid a "
+                                   "negative depth; 0: a negative depth fails the run)")
         for key in ("scene", "scheme", *PLUGIN_KEYS):
             value = getattr(self, key)
             if value is not None and not isinstance(value, str):
@@ -131,7 +138,7 @@ class RunConfig:
         # Without a source plugin the scheme works on (h, hu) (the hydrostatic reconstruction).
         hx_variables = (resolved.source is not None
                         and registry.get("source", resolved.source).properties["variables"] == "HX")
-        _check_initial_state(scene, resolved.n, hx_variables, where)
+        _check_initial_state(scene, resolved.n, hx_variables, where, resolved.datum)
         return resolved
 
 
@@ -148,9 +155,9 @@ def _check_role(entry, key, scheme, where):
                           f"but scheme {scheme.name!r} works on {scheme.discretisation}")
 
 
-def _check_initial_state(scene, n, hx_variables, where):
+def _check_initial_state(scene, n, hx_variables, where, datum=0.0):
     """The scene's initial state at the run's n cell centres: finite, h >= 0, and Z > 0 where
-    h = 0 for the (H, X) schemes (X = h / H needs H > 0)."""
+    h = 0 for the (H, X) schemes (X = h / H needs H > 0), with the run's datum added to Z."""
     import numpy as np
 
     a, b = scene.domain
@@ -159,9 +166,10 @@ def _check_initial_state(scene, n, hx_variables, where):
         h, _, z = scene.initial_state(x)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
-    dry_and_low = (h <= 0) & (z <= 0)
+    dry_and_low = (h <= 0) & (z + datum <= 0)
     if hx_variables and dry_and_low.any():
-        raise ConfigError(f"{where}: scene {scene.name!r} is dry with Z <= 0 at x = {x[dry_and_low][0]:.6g}; "
+        raised = f" (with datum = {datum:g})" if datum else ""
+        raise ConfigError(f"{where}: scene {scene.name!r} is dry with Z <= 0{raised} at x = {x[dry_and_low][0]:.6g}; "
                           "the (H, X) schemes need Z > 0 wherever h can vanish (shift the topography)")
 
 

@@ -102,15 +102,16 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                 q_new[i] = qn
             if bad < 0 or status == NOT_FINITE:
                 break
+            # Halving is opt-in (it changes the scheme): past the run's budget the negative
+            # depth fails the run at its particle or cell.
+            if 0 <= max_dt_halvings <= diag[D_DT_REDUCTIONS]:
+                break
             dt *= 0.5
             diag[D_DT_REDUCTIONS] += 1
         if bad >= 0:
             if status == RUNNING:
                 status = NEGATIVE_DEPTH
             diag[D_FAIL_INDEX] = bad
-            break
-        if 0 <= max_dt_halvings < diag[D_DT_REDUCTIONS]:
-            status = TOO_MANY_HALVINGS
             break
         if dt <= 1e-14 * t and t + dt < t_end:
             status = VANISHING_STEP

@@ -25,10 +25,9 @@ from swebench.engine.particles import (boundary_codes, build_pairs, ghost_pairs,
 STATUS_REASONS = {
     1: "",
     2: "non-finite value (NaN or inf)",
-    3: "negative depth that no time-step reduction could avoid",
+    3: "negative depth",
     4: "maximum number of steps reached",
     5: "time step vanished",
-    6: "time step halved more often than max_dt_halvings allows",
 }
 N_DIAG = 12
 LOG = logging.getLogger("swebench.run")
@@ -262,6 +261,9 @@ def _result(config, scene, fields, diag, cost, offset, h0, volume) -> RunResult:
         result.fail_time = float(diag[1])
         if status_code in (2, 3):
             result.fail_x = float(fields.x[int(diag[3]) - offset])
+        if status_code == 3:  # where and when, and what would have hidden it
+            result.reason = (f"negative depth at x = {result.fail_x:.6g}, t = {result.fail_time:.6g} after "
+                             f"{int(diag[4])} time-step halvings (max_dt_halvings = {config.max_dt_halvings})")
     mass0 = float(np.sum(volume * h0))
     mass1 = float(np.sum(fields.volume * fields.h))
     result.metrics["mass_balance"] = (mass1 - mass0 - diag[7]) / mass0 if mass0 else math.nan
