@@ -39,6 +39,31 @@ def test_a_blow_up_is_recorded_with_reason_time_and_place(registry):
     assert record["status"] == "failed" and record["fail_time"] == result.fail_time
 
 
+@pytest.mark.parametrize("scheme", ["sph-wb", "hydrostatic-upwind", "hydrostatic-reconstruction"])
+def test_a_negative_depth_fails_the_run_by_default_with_its_place_and_time(registry, scheme):
+    config = RunConfig(scene="dam-break", scheme=scheme, n=200, cfl=1.5)
+    assert config.max_dt_halvings == 0
+    result = run(config, registry)
+    assert result.status == "failed" and result.diagnostics["dt_reductions"] == 0
+    assert result.reason.startswith("negative depth")
+    assert f"x = {result.fail_x:.6g}" in result.reason and f"t = {result.fail_time:.6g}" in result.reason
+    assert abs(result.fail_x - 0.5) < 0.05 and 0 < result.fail_time < 0.01  # at the dam, at once
+
+
+@pytest.mark.parametrize("scheme", ["sph-wb", "hydrostatic-upwind", "hydrostatic-reconstruction"])
+def test_halving_the_time_step_is_opt_in_and_changes_the_result(registry, scheme):
+    # Measured (n = 200, CFL 1.5): 9-10 halvings let the run finish "ok" with an L1 depth
+    # error 2.9-3.1 times the one at CFL 0.45: the halvings hide an unstable CFL.
+    hidden = run(RunConfig(scene="dam-break", scheme=scheme, n=200, cfl=1.5, max_dt_halvings=None), registry)
+    careful = run(RunConfig(scene="dam-break", scheme=scheme, n=200), registry)
+    assert hidden.ok and 9 <= hidden.diagnostics["dt_reductions"] <= 10
+    assert careful.ok and careful.diagnostics["dt_reductions"] == 0
+    assert 2.8 < hidden.metrics["l1_h"] / careful.metrics["l1_h"] < 3.2
+    budget = run(RunConfig(scene="dam-break", scheme=scheme, n=200, cfl=1.5, max_dt_halvings=3), registry)
+    assert budget.status == "failed" and budget.diagnostics["dt_reductions"] == 3
+    assert "after 3 time-step halvings" in budget.reason
+
+
 def test_steady_stop_reaches_the_same_state_sooner(registry):
     full = run(RunConfig(scene="goutal-sf", scheme="hydrostatic-upwind", n=100), registry)
     early = run(RunConfig(scene="goutal-sf", scheme="hydrostatic-upwind", n=100, steady_tol=1e-9), registry)
