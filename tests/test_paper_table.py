@@ -12,30 +12,57 @@ STUDY = Path(__file__).parents[1] / "studies" / "paper_table.toml"
 
 
 @pytest.fixture(scope="module")
-def table(registry):
-    return paper_table(run_study(load_study(STUDY), registry)).set_index(["case", "scheme"])
+def runs(registry):
+    return run_study(load_study(STUDY), registry)
+
+
+@pytest.fixture(scope="module")
+def table(runs):
+    return paper_table(runs).set_index(["case", "scheme"])
+
+
+# The cells as measured (README, "The talk's table"): (L2, L-inf) of q at t = 600 s. A change
+# of the scheme, the flux, the boundaries or the time stepping moves them by more than 1 %.
+MEASURED = {
+    ("TF", "hydrostatic-upwind"): (5.628e-2, 1.828e-2),
+    ("TF", "sph-wb"): (5.595e-2, 1.827e-2),
+    ("TFS", "hydrostatic-upwind"): (5.330e-2, 3.564e-2),
+    ("TFS", "sph-wb"): (5.438e-2, 4.066e-2),
+    ("SF", "hydrostatic-upwind"): (9.635e-2, 2.666e-2),
+    ("SF", "sph-wb"): (9.639e-2, 2.677e-2),
+}
+
+
+@pytest.mark.parametrize("cell", sorted(MEASURED), ids=lambda c: "-".join(c))
+def test_every_cell_is_the_measured_value(table, cell):
+    row = table.loc[cell]
+    assert row["status"] == "ok"
+    l2, linf = MEASURED[cell]
+    assert row["l2"] == pytest.approx(l2, rel=0.01) and row["linf"] == pytest.approx(linf, rel=0.01)
 
 
 @pytest.mark.parametrize("case", ["TF", "TFS", "SF"])
 def test_sph_cells_within_5_percent(table, case):
     row = table.loc[(case, "sph-wb")]
-    assert row["status"] == "ok"
     assert abs(row["dev_l2"]) < 0.05 and abs(row["dev_linf"]) < 0.05
 
 
 @pytest.mark.parametrize("case", ["TF", "SF"])
 def test_hydrostatic_upwind_cells_within_10_percent(table, case):
     row = table.loc[(case, "hydrostatic-upwind")]
-    assert row["status"] == "ok"
     assert abs(row["dev_l2"]) < 0.10 and abs(row["dev_linf"]) < 0.10
 
 
-def test_hydrostatic_upwind_tfs_is_reported_as_measured(table):
-    # Not matched (see the README): the value is reported, and it must be a converged,
-    # finite first-order error of the same size as the published one.
+def test_hydrostatic_upwind_tfs_is_off_the_published_value_as_reported(table):
+    # Not matched (README, Findings): 14 % (L2) and 25 % (L-inf) above the published value.
     row = table.loc[("TFS", "hydrostatic-upwind")]
-    assert row["status"] == "ok"
-    assert 0.5 < row["l2"] / row["paper_l2"] < 2.0
+    assert row["dev_l2"] == pytest.approx(0.139, abs=0.01) and row["dev_linf"] == pytest.approx(0.250, abs=0.01)
+
+
+def test_no_run_of_the_table_halves_its_time_step(runs):
+    # The published numbers come from runs without any hidden step reduction (CFL 0.45).
+    assert all(config.max_dt_halvings == 0 for config in load_study(STUDY).runs)
+    assert len(runs) == 6 and (runs["diag_dt_reductions"] == 0).all() and (runs["status"] == "ok").all()
 
 
 def test_mesh_independent_l2_is_reported(table):
