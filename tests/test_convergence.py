@@ -219,6 +219,18 @@ def test_tfs_split_adds_up_and_is_first_order_away_from_the_jump(bumps):
             assert 0.8 <= rate <= 1.2, (scheme, variable, rate)
 
 
+def test_eoc_at_moderate_n_is_the_readme_band(bumps):
+    """README: from N = 200 to 400 the EOC is 0.94-1.09 on SF, TF and TFS-smooth, both
+    schemes, h and q, L1, L2 and L-inf (measured 0.942-1.089; about 8 s of runs)."""
+    rates = []
+    for case in ("SF", "TF", "TFS-smooth"):
+        for scheme in SCHEMES:
+            for variable in ("h", "q"):
+                for norm in cv.NORMS:
+                    rates.append(block(bumps, case, scheme, variable, norm)["eoc"].iloc[-1])
+    assert len(rates) == 36 and 0.935 <= min(rates) and max(rates) <= 1.095, (min(rates), max(rates))
+
+
 @pytest.fixture(scope="module")
 def dam_breaks(tmp_path_factory):
     path = write_study(tmp_path_factory.mktemp("conv"),
@@ -237,8 +249,8 @@ def test_unsteady_l1_errors_decrease_monotonically(dam_breaks, case, scheme):
 @pytest.mark.slow
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_first_order_on_the_bumps_fine_levels(tmp_path, scheme):
-    """The shipped study's levels up to N = 1600 on SF and TF: EOC in [0.8, 1.2] on the two
-    finest doublings, every norm and variable (measured 0.98-1.02)."""
+    """The shipped study's levels up to N = 1600 on SF and TF: the README's EOC 0.99-1.02
+    from N = 800 to 1600 (every norm and variable), and [0.8, 1.2] from 400 to 800."""
     study = load_study(ROOT / "studies" / "convergence.toml")
     study.runs = [c for c in study.runs if c.scene in ("goutal-sf", "goutal-tf") and c.scheme == scheme
                   and c.kernel in (None, "cubic-spline") and c.h_ratio in (None, 1.0)]
@@ -248,8 +260,8 @@ def test_first_order_on_the_bumps_fine_levels(tmp_path, scheme):
     for case in ("SF", "TF"):
         for variable in ("h", "q"):
             for norm in cv.NORMS:
-                rates = block(tidy, case, scheme, variable, norm)["eoc"].iloc[-2:]
-                assert ((rates >= 0.8) & (rates <= 1.2)).all(), (case, variable, norm, list(rates))
+                coarse, fine = block(tidy, case, scheme, variable, norm)["eoc"].iloc[-2:]
+                assert 0.8 <= coarse <= 1.2 and 0.985 <= fine <= 1.025, (case, variable, norm, coarse, fine)
 
 
 def test_command_stores_runs_and_skips_them_next_time(tmp_path, capsys, monkeypatch):

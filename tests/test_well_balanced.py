@@ -92,8 +92,11 @@ def test_jittered_lake_at_rest_first_step_pins_the_sign(registry, kernel):
 def test_jittered_lake_at_rest_is_unstable(registry):
     # A measured property of the talk's scheme, not a wish: on irregular particles X-bar is far
     # outside the neighbour range (s_i = O(1/dx) enters N_i), and explicit Euler amplifies
-    # round-off. Balanced at the first step, visibly off after 200.
+    # round-off. Balanced at the first step; the README's claim "after 100 steps the spurious
+    # currents are O(1)" is checked as stated (measured: X-bar 61 outside the range at the
+    # first step, max|hu| 2.5E-15 after 1 step, 0.14 after 10, 1.55 after 100).
     first = run(RunConfig(steps=1, **JITTERED), registry)
-    assert first.diagnostics["xbar_max_excursion"] > 10.0
-    q_max, _ = lake_deviation(registry, steps=200, **JITTERED)
-    assert q_max > 1e-6
+    assert 30.0 < first.diagnostics["xbar_max_excursion"] < 100.0
+    assert np.abs(first.fields.q).max() < ROUND_OFF
+    q_max, _ = lake_deviation(registry, steps=100, **JITTERED)
+    assert 0.5 < q_max < 5.0
