@@ -27,24 +27,92 @@ def _check(paths, name):
     assert paths[1].read_bytes()[:5] == b"%PDF-"
 
 
-def test_free_surface(tmp_path, bump_runs):
+@pytest.fixture
+def drawn(monkeypatch):
+    """What each figure draws, taken from its Line2D objects just before it is saved:
+    ``drawn[name][axis]`` is a list of (label, x, y)."""
+    figures = {}
+    save = tf._save
+
+    def capture(fig, out_dir, name):
+        figures[name] = [[(line.get_label(), np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float))
+                          for line in ax.get_lines()] for ax in fig.axes]
+        return save(fig, out_dir, name)
+
+    monkeypatch.setattr(tf, "_save", capture)
+    return figures
+
+
+def _line(axis_lines, label_start):
+    found = [(x, y) for label, x, y in axis_lines if label.startswith(label_start)]
+    assert len(found) == 1, (label_start, [label for label, _, _ in axis_lines])
+    return found[0]
+
+
+def test_free_surface(tmp_path, bump_runs, drawn):
     _check(tf.figure_free_surface(REG, tmp_path, bump_runs), "free_surface")
+    for axis, (scene_name, _) in zip(drawn["free_surface"], tf.BUMP_CASES):
+        scene = REG.get("scene", scene_name).obj
+        xf, exact = _line(axis, "exact h + Z")
+        np.testing.assert_allclose(exact, scene.exact(xf, 600.0)[0] + scene.topography(xf), rtol=0, atol=1e-14)
+        for scheme in tf.SCHEMES:
+            run = bump_runs[(scene_name, scheme)]
+            x, y = _line(axis, tf._label(run))
+            np.testing.assert_array_equal(x, run.fields.x)
+            np.testing.assert_array_equal(y, run.fields.h + run.fields.z)
 
 
-def test_discharge(tmp_path, bump_runs):
+def test_discharge(tmp_path, bump_runs, drawn):
     _check(tf.figure_discharge(REG, tmp_path, bump_runs), "discharge")
+    for axis, (scene_name, _) in zip(drawn["discharge"], tf.BUMP_CASES):
+        scene = REG.get("scene", scene_name).obj
+        xf, exact = _line(axis, "exact q")
+        np.testing.assert_array_equal(exact, np.asarray(scene.exact(xf, 600.0)[1]) + 0 * xf)
+        for scheme in tf.SCHEMES:
+            run = bump_runs[(scene_name, scheme)]
+            x, y = _line(axis, tf._label(run))
+            np.testing.assert_array_equal(x, run.fields.x)
+            np.testing.assert_array_equal(y, run.fields.q)
 
 
-def test_lake_at_rest(tmp_path):
+def test_lake_at_rest(tmp_path, drawn):
     _check(tf.figure_lake_at_rest(REG, tmp_path, steps=200), "lake_at_rest")
+    deviation, discharge = drawn["lake_at_rest"][0], drawn["lake_at_rest"][2]  # immersed lake
+    for scheme in tf.SCHEMES:
+        balanced, pointwise = (tf._run(REG, scene="lake-immersed", scheme=scheme, n=tf.N, source=source, steps=200)
+                               for source in tf.SOURCES[scheme])
+        for run, at_rest in ((balanced, True), (pointwise, False)):
+            _, q = _line(discharge, tf._label(run))
+            _, dev = _line(deviation, tf._label(run))
+            np.testing.assert_array_equal(q, run.fields.q)
+            assert (np.nanmax(np.abs(dev)) < 1e-12 and np.abs(q).max() < 1e-12) if at_rest else np.abs(q).max() > 1e-4
 
 
-def test_sph_operators(tmp_path):
+def test_sph_operators(tmp_path, drawn):
     _check(tf.figure_sph_operators(REG, tmp_path), "sph_operators")
+    jittered_constant, jittered_profile = drawn["sph_operators"][3], drawn["sph_operators"][4]
+    x, w = tf.particles(100, jitter=0.3, seed=0)
+    f, df = tf.smoothed_dam_break(x)
+    for name, op, _ in tf.OPERATORS:
+        xs, const = _line(jittered_constant, name)
+        np.testing.assert_array_equal(xs, x)
+        np.testing.assert_allclose(const, op(x, w, np.ones(100), 1.5 / 100, KERNEL), rtol=0, atol=1e-9)
+        _, d = _line(jittered_profile, name)
+        np.testing.assert_allclose(d, op(x, w, f, 1.5 / 100, KERNEL), rtol=1e-13, atol=1e-9)
+    _, exact = _line(jittered_profile, "exact f'")
+    np.testing.assert_array_equal(exact, df)
 
 
-def test_spurious_velocity(tmp_path):
+def test_spurious_velocity(tmp_path, drawn):
     _check(tf.figure_spurious_velocity(REG, tmp_path, t_end=5.0), "spurious_velocity")
+    velocity = drawn["spurious_velocity"][0]
+    for scheme in tf.SCHEMES:
+        balanced, pointwise = (tf._run(REG, scene="lake-immersed", scheme=scheme, n=tf.N, source=source, t_end=5.0)
+                               for source in tf.SOURCES[scheme])
+        _, u_balanced = _line(velocity, tf._label(balanced))
+        _, u_pointwise = _line(velocity, tf._label(pointwise))
+        np.testing.assert_allclose(u_pointwise, pointwise.fields.q / pointwise.fields.h, rtol=1e-14, atol=0)
+        assert np.abs(u_balanced).max() < 1e-12 < 1e-3 < np.abs(u_pointwise).max()
 
 
 def test_make_figures_only_and_command(tmp_path, capsys):
