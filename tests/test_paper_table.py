@@ -9,6 +9,7 @@ from swebench.runner.study import load_study
 from swebench.analysis.tables import paper_table
 
 STUDY = Path(__file__).parents[1] / "studies" / "paper_table.toml"
+ROBUSTNESS = Path(__file__).parents[1] / "studies" / "tfs_robustness.toml"
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +78,17 @@ def test_table_prints_latex(capsys, tmp_path):
     out = capsys.readouterr().out
     assert out.startswith("\\begin{tabular}") and out.rstrip().endswith("\\end{tabular}")
     assert out.count("\\\\") == 7  # the header and six runs
+
+
+def test_hydrostatic_upwind_tfs_cell_does_not_move_with_time_cfl_layout_or_source(registry):
+    # README, Findings: converged by t = 300 s, the same for CFL 0.1-0.9 and both source
+    # variants; N = 190-210 gives L2 5.28-5.36E-2 and L-inf 3.40-4.08E-2 (measured).
+    df = run_study(load_study(ROBUSTNESS), registry)
+    assert (df["status"] == "ok").all() and (df["diag_dt_reductions"] == 0).all()
+    n200 = df[(df["n"] == 200) & (df["t_end"] >= 300.0)]
+    assert len(n200) == 8 and set(n200["cfl"]) == {0.1, 0.2, 0.45, 0.7, 0.9}
+    assert n200["l2_q"].max() / n200["l2_q"].min() - 1 < 1e-4 and n200["linf_q"].max() / n200["linf_q"].min() - 1 < 1e-4
+    layouts = df[df["n"] != 200]
+    assert sorted(layouts["n"]) == [190, 195, 198, 202, 205, 210]
+    assert 5.27e-2 < layouts["l2_q"].min() and layouts["l2_q"].max() < 5.37e-2
+    assert 3.39e-2 < layouts["linf_q"].min() and layouts["linf_q"].max() < 4.09e-2
