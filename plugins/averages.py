@@ -8,7 +8,7 @@ the moments N_i = sum_j w_j X_ij^2 W'_ij and D_i = sum_j w_j (X_ij - X~_i) W'_ij
 import swebench
 
 TALK = ("Vila (1999) Math. Models Methods Appl. Sci. 9(2) 161-209; the talk 'A conservative "
-        "well-balanced hybrid SPH scheme for the shallow-water model' (shared/seeds)")
+        "well-balanced hybrid SPH scheme for the shallow-water model'")
 
 # |D_i| below this fraction of sum_j w_j |W'_ij| counts as zero: D_i vanishes exactly where X is
 # locally constant, and there X-bar's coefficient in the source vanishes too.

@@ -38,7 +38,7 @@ HYDROSTATIC_RECONSTRUCTION = Scheme(
 @swebench.hookimpl
 def swebench_register(registry):
     registry.add_scheme(SPH_WB, reference=("the talk 'A conservative well-balanced hybrid SPH scheme for the "
-                                           "shallow-water model' (shared/seeds); Vila (1999) M3AS 9(2) 161-209"),
+                                           "shallow-water model'; Vila (1999) M3AS 9(2) 161-209"),
                         positive_with="positive flux and upwind pair average", order=1)
     registry.add_scheme(HYDROSTATIC_UPWIND, reference=("Berthon & Foucher (2012) J. Comput. Phys. 231(15) "
                                                        "4993-5015"), positive_with="positive flux", order=1)

@@ -13,7 +13,7 @@ multiplies them by dt/dx.
 
 import swebench
 
-TALK = ("the talk 'A conservative well-balanced hybrid SPH scheme for the shallow-water model' (shared/seeds); "
+TALK = ("the talk 'A conservative well-balanced hybrid SPH scheme for the shallow-water model'; "
         "Berthon & Foucher (2012) J. Comput. Phys. 231(15) 4993-5015 for the (H, X) formulation")
 BERTHON_FOUCHER = ("Berthon & Foucher (2012) 'Efficient well-balanced hydrostatic upwind schemes for "
                    "shallow-water equations', J. Comput. Phys. 231(15) 4993-5015")

@@ -1,5 +1,5 @@
 """The talk's figures (swebench.talk_figures): every figure writes a PNG and a PDF, the command
-prints the paths, and the SPH operators of spec numerics.md section 2 have their properties."""
+prints the paths, and the SPH operators of docs/numerics.md section 2 have their properties."""
 
 import argparse
 

@@ -9,7 +9,7 @@ Five figures, each saved as PNG and PDF under an output folder (default ``figure
   sources (conservative-sph, berthon-foucher) and the pointwise ones (pointwise-sph,
   pointwise-fv): free-surface deviation h + Z - H and discharge q.
 - ``sph_operators``: the raw SPH derivative Π_h, the weak D_h and the renormalised
-  B⁻¹ D_h (spec numerics.md, section 2) on uniform and jittered particles, on a constant and on
+  B⁻¹ D_h (docs/numerics.md, section 2) on uniform and jittered particles, on a constant and on
   the smoothed dam-break profile f = g h²/2, h = 3 + 2 tanh((0.5 - x)/0.05), against f'.
 - ``spurious_velocity``: u = q/h over the immersed bump after 20 s, pointwise against
   well-balanced sources, both schemes.
@@ -245,14 +245,14 @@ def kernel_pairs(x, h, kernel):
 
 
 def raw_derivative(x, w, f, h, kernel):
-    """Raw SPH derivative Π_h(f')_i = Σ_j ω_j f_j W'_ij (spec numerics.md, section 2):
+    """Raw SPH derivative Π_h(f')_i = Σ_j ω_j f_j W'_ij (docs/numerics.md, section 2):
     not exact for constants (Σ_j ω_j W'_ij ≠ 0 near boundaries and on irregular particles)."""
     i, j, dw = kernel_pairs(x, h, kernel)
     return np.bincount(i, weights=w[j] * f[j] * dw, minlength=len(x))
 
 
 def weak_derivative(x, w, f, h, kernel):
-    """Weak SPH derivative D_h(f)_i = Σ_j ω_j (f_j − f_i) W'_ij (spec numerics.md, section 2):
+    """Weak SPH derivative D_h(f)_i = Σ_j ω_j (f_j − f_i) W'_ij (docs/numerics.md, section 2):
     exactly zero for constants, not conservative, not exact for linear f."""
     i, j, dw = kernel_pairs(x, h, kernel)
     return np.bincount(i, weights=w[j] * (f[j] - f[i]) * dw, minlength=len(x))
@@ -260,7 +260,7 @@ def weak_derivative(x, w, f, h, kernel):
 
 def renormalised_derivative(x, w, f, h, kernel):
     """Renormalised SPH derivative B_i⁻¹ D_h(f)_i, B_i = Σ_j ω_j (x_j − x_i) W'_ij
-    (spec numerics.md, section 2): exact for linear f on any particle set, not conservative."""
+    (docs/numerics.md, section 2): exact for linear f on any particle set, not conservative."""
     x = np.asarray(x, dtype=float)
     b = weak_derivative(x, w, x, h, kernel)
     return weak_derivative(x, w, f, h, kernel) / b

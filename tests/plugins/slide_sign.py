@@ -20,4 +20,4 @@ def slide_sign_xbar(n_i, d_i, s_i, scale_i, x_tilde_i):
 @swebench.hookimpl
 def swebench_register(registry):
     registry.add_average("slide-sign", slide_sign_xbar, role="xbar", well_balanced=False,
-                         reference="the talk's slide 'The theorem' (shared/seeds), printed sign")
+                         reference="the slide 'The theorem' of the talk 'A conservative well-balanced hybrid SPH scheme for the shallow-water model', printed sign")
