@@ -51,12 +51,13 @@ def test_hydrostatic_reconstruction_is_datum_invariant(registry):
         assert raised.metrics["l2_q"] == pytest.approx(base.metrics["l2_q"], rel=1e-12)
 
 
-@pytest.mark.parametrize("scheme", [SPH, FV], ids=["sph-wb", "hydrostatic-upwind"])
-def test_hx_schemes_depend_on_the_datum_as_the_readme_says(registry, scheme):
-    # README Findings: TF L2(q) +7 % at s = 0.1, +27-28 % at 0.5, +67-68 % at 2 (measured).
+@pytest.mark.parametrize("scheme, increases", [(SPH, (0.066, 0.278, 0.678)), (FV, (0.065, 0.274, 0.670))],
+                         ids=["sph-wb", "hydrostatic-upwind"])
+def test_hx_schemes_depend_on_the_datum_as_the_readme_says(registry, scheme, increases):
+    # README Findings: the TF L2 error of q grows by these fractions at s = 0.1, 0.5, 2 (measured).
     base = _tf_l2(registry, 0.0, **scheme)
-    for datum, increase in ((0.1, 0.068), (0.5, 0.277), (2.0, 0.68)):
-        assert _tf_l2(registry, datum, **scheme) / base - 1 == pytest.approx(increase, abs=0.01)
+    for datum, increase in zip((0.1, 0.5, 2.0), increases):
+        assert _tf_l2(registry, datum, **scheme) / base - 1 == pytest.approx(increase, abs=0.003)
 
 
 def test_datum_does_not_explain_the_hydrostatic_upwind_tfs_cell(registry):
@@ -68,6 +69,8 @@ def test_datum_does_not_explain_the_hydrostatic_upwind_tfs_cell(registry):
 
     l2, linf = cell(0.4)
     assert linf == pytest.approx(2.85e-2, rel=0.01) and l2 == pytest.approx(5.06e-2, rel=0.01)
+    l2, linf = cell(1.2)
+    assert l2 == pytest.approx(4.68e-2, rel=0.01) and linf == pytest.approx(2.18e-2, rel=0.01)
     l2, linf = cell(2.0)
     assert l2 == pytest.approx(4.41e-2, rel=0.01) and linf == pytest.approx(1.85e-2, rel=0.01)
 
@@ -85,5 +88,5 @@ def test_battery_reports_datum_invariance_as_a_measurement(registry):
 
 def test_the_datum_study_is_valid():
     study = load_study(STUDY)
-    assert len(study.runs) == 36
-    assert {run.datum for run in study.runs} == {0.0, 0.1, 0.5, 2.0}
+    assert len(study.runs) == 38
+    assert {run.datum for run in study.runs} == {0.0, 0.1, 0.4, 0.5, 1.2, 2.0}
