@@ -11,9 +11,9 @@ A *combination* is a run configuration without ``cfl`` (a study run, see
   within (2.0 - 0.05) / 2**7 = 0.0152 above it. Stability is assumed monotone in the CFL.
 - A run is **stable** when all of these hold (:func:`is_stable` checks the first five):
   status ``"ok"`` (the scheme did not stop: no NaN, no negative depth it could not avoid,
-  no vanishing time step); no time-step halving (the engine halves dt rather than accept a
-  negative depth, which would otherwise hide an unstable CFL; bisection runs use
-  ``max_dt_halvings = 0``, so a negative depth fails them); final h and q finite; min h >= 0; no
+  no vanishing time step); no time-step halving (halving dt on a negative depth, opt-in in
+  the engine, would hide an unstable CFL; bisection runs use ``max_dt_halvings = 0``, so a
+  negative depth fails them); final h and q finite; min h >= 0; no
   blow-up: max|q| <= :data:`BLOWUP_FACTOR` (10) x q_scale and max h <= 10 x max h_0, where
   q_scale = max(max|q_0|, max|q_exact(t_end)| (scenes with an exact solution),
   max h_0 * sqrt(g max h_0)) (the last term keeps the scale non-zero on a lake at rest);
