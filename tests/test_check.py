@@ -21,8 +21,9 @@ from swebench.core.registry import KINDS, load_registry
 from swebench.kit.testing import assert_conforms
 
 BUILTIN = load_registry()
+# A peer scheme whose optional package is missing skips its battery (tests/test_peers.py).
 BUILTINS = [(kind, e.name) for kind in KINDS for e in BUILTIN.entries(kind)
-            if e.origin.startswith("shallowbench ")]
+            if e.origin.startswith("shallowbench ") and e.properties.get("available", True)]
 
 
 def check_args(kind, name, plugins=()):

@@ -18,6 +18,9 @@ PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
                "xbar_average": "average", "source": "source"}
 # Keys that only make sense on particles.
 PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
+# Keys only the schemes that list them in their defaults take (the PyClaw peers).
+SCHEME_KEYS = ("order", "limiter")
+LIMITERS = ("minmod", "superbee", "vanleer", "mc")
 
 
 @dataclass(frozen=True)
@@ -38,6 +41,8 @@ class RunConfig:
     layout: str | None = None
     jitter: float | None = None
     renormalise: bool | None = None
+    order: int | None = None
+    limiter: str | None = None
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000
@@ -97,6 +102,11 @@ class RunConfig:
         if self.max_dt_halvings is not None and (not isinstance(self.max_dt_halvings, int)
                                                  or isinstance(self.max_dt_halvings, bool) or self.max_dt_halvings < 0):
             bad("max_dt_halvings", "a non-negative integer (fail once the time step was halved more often)")
+        if self.order is not None and (not isinstance(self.order, int) or isinstance(self.order, bool)
+                                       or self.order not in (1, 2)):
+            bad("order", "1 or 2 (first order, or second order with a limiter)")
+        if self.limiter is not None and self.limiter not in LIMITERS:
+            bad("limiter", f"one of {', '.join(LIMITERS)}")
         for key in ("scene", "scheme", *PLUGIN_KEYS):
             value = getattr(self, key)
             if value is not None and not isinstance(value, str):
@@ -115,10 +125,18 @@ class RunConfig:
         for key in PLUGIN_KEYS:
             if getattr(self, key) is not None and key not in scheme.defaults:
                 raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key} "
-                                  f"(it takes: {', '.join(sorted(k for k in scheme.defaults if k in PLUGIN_KEYS))})")
+                                  f"(it takes: {', '.join(sorted(k for k in scheme.defaults if k in PLUGIN_KEYS)) or 'none'})")
+        for key in SCHEME_KEYS:
+            if getattr(self, key) is not None and key not in scheme.defaults:
+                raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key}; remove it")
         for key, default in scheme.defaults.items():
             if getattr(self, key) is None:
                 values[key] = default
+        if values.get("order", self.order) == 1 and "limiter" in scheme.defaults:
+            if self.limiter is not None:
+                raise ConfigError(f"{where}: limiter = {self.limiter!r} is set with order = 1; "
+                                  "a limiter applies to order 2 only")
+            values["limiter"] = None  # first order has no limiter
         if self.t_end is None:
             values["t_end"] = scene.t_end
         resolved = replace(self, **values)

@@ -103,7 +103,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     t3 = time.perf_counter()
 
     fields = Fields(x[lo:hi].copy(), h[lo:hi].copy(), q[lo:hi].copy(), z[lo:hi].copy(), ghosted.volume[lo:hi].copy())
-    cost = _cost(t0, t1, t2, t3, diag, config.n, pairs.left.size / config.n, args)
+    cost = run_cost(t0, t1, t2, t3, int(diag[0]), config.n, pairs.left.size / config.n, args)
     result = _result(config, scene, fields, diag, cost, lo, h0, ghosted.volume[lo:hi])
     if flags["HX_VARIABLES"]:
         result.diagnostics["xbar_outside_range"] = int(diag[5])
@@ -155,7 +155,7 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
     t3 = time.perf_counter()
 
     fields = Fields(xr.copy(), h[1:-1].copy(), q[1:-1].copy(), z0.copy(), np.full(n, dx))
-    cost = _cost(t0, t1, t2, t3, diag, n, (n + 1) / n, args)
+    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, (n + 1) / n, args)
     return _result(config, scene, fields, diag, cost, 1, h0, np.full(n, dx))
 
 
@@ -230,10 +230,9 @@ def _kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
     return dkernel
 
 
-def _cost(t0, t1, t2, t3, diag, n, pairs_per_particle, loop_args) -> dict:
+def run_cost(t0, t1, t2, t3, steps, n, pairs_per_particle, loop_args) -> dict:
     """Wall times (setup, compilation or cache load, time loop), cost per particle-step, the
     memory the loop works on (every array it is given) and the process's peak memory."""
-    steps = int(diag[0])
     loop = t3 - t2
     memory = sum(a.nbytes for a in loop_args if isinstance(a, np.ndarray))
     return {"steps": steps, "wall_setup": t1 - t0, "wall_compile": t2 - t1, "wall_loop": loop,
@@ -255,19 +254,31 @@ def max_rss_mb() -> float:
 def _result(config, scene, fields, diag, cost, offset, h0, volume) -> RunResult:
     status_code = int(diag[2])
     ok = status_code == 1 or (status_code == 4 and config.steps is not None)
-    result = RunResult(config=config.as_dict(), status="ok" if ok else "failed",
-                       reason=STATUS_REASONS.get(status_code, f"unknown status {status_code}"),
-                       t_reached=float(diag[1]), cost=cost)
-    if not ok:
-        result.fail_time = float(diag[1])
-        if status_code in (2, 3):
-            result.fail_x = float(fields.x[int(diag[3]) - offset])
-    mass0 = float(np.sum(volume * h0))
-    mass1 = float(np.sum(fields.volume * fields.h))
-    result.metrics["mass_balance"] = (mass1 - mass0 - diag[7]) / mass0 if mass0 else math.nan
-    result.metrics["residual"] = float(diag[11])
+    fail_x = float(fields.x[int(diag[3]) - offset]) if not ok and status_code in (2, 3) else None
+    result = finished_result(config, scene, fields, cost, ok=ok, t_reached=float(diag[1]), h0=h0, volume=volume,
+                             reason=STATUS_REASONS.get(status_code, f"unknown status {status_code}"),
+                             fail_x=fail_x, boundary_mass=float(diag[7]), metrics={"residual": float(diag[11])})
     result.diagnostics.update(dt_reductions=int(diag[4]), clamped_depths=int(diag[8]),
                               dt_min=float(diag[9]) if diag[0] else math.nan, dt_max=float(diag[10]))
+    return result
+
+
+def finished_result(config, scene, fields, cost, *, ok, t_reached, h0, volume, reason="", fail_x=None,
+                    boundary_mass=0.0, metrics=None) -> RunResult:
+    """The result of a finished or failed run: status, mass balance (the mass change less
+    ``boundary_mass``, what entered through the boundaries, relative to the initial mass;
+    NaN for ``boundary_mass=None``), the scheme's own ``metrics``, and the errors against
+    the scene's exact solution."""
+    result = RunResult(config=config.as_dict(), status="ok" if ok else "failed", reason=reason,
+                       t_reached=t_reached, cost=cost)
+    if not ok:
+        result.fail_time = t_reached
+        result.fail_x = fail_x
+    mass0 = float(np.sum(volume * h0))
+    mass1 = float(np.sum(fields.volume * fields.h))
+    known = mass0 and boundary_mass is not None
+    result.metrics["mass_balance"] = (mass1 - mass0 - boundary_mass) / mass0 if known else math.nan
+    result.metrics.update(metrics or {})
     result.fields = fields
     if ok and scene.exact is not None:
         result.metrics.update(errors_against_exact(scene, fields, result.t_reached))

@@ -1,0 +1,191 @@
+"""The PyClaw peer schemes (plugins/peers.py, swebench/engine/pyclaw_peer.py).
+
+The first tests always run: the schemes are registered and listed, a run without Clawpack
+fails with one message, ``order`` and ``limiter`` are checked, the paper table keeps the
+peer's rows. The tests marked ``pyclaw`` run PyClaw and are skipped without Clawpack
+(``pip install -e ".[test,pyclaw]"``, then ``python -m pytest -m pyclaw tests/test_peers.py``).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swebench.analysis.tables import paper_table
+from swebench.cli.main import main
+from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError
+from swebench.core.registry import load_registry
+from swebench.kit.checks import SKIPPED
+from swebench.kit.checks.scheme import scheme_battery
+from swebench.runner.formats import to_markdown
+from swebench.runner.run import run
+
+PEERS = ("pyclaw-fwave", "pyclaw-augmented")
+REGISTRY = load_registry()
+
+
+def pyclaw():
+    """Skip the test when Clawpack is not importable."""
+    return pytest.importorskip("clawpack.pyclaw", reason="Clawpack is not installed (extra [pyclaw])")
+
+
+def peer_run(**config):
+    pyclaw()
+    return run(RunConfig(**config), REGISTRY)
+
+
+# -- always run -----------------------------------------------------------------------------
+
+def test_swebench_plugins_lists_the_peer_schemes():
+    out = subprocess.run([sys.executable, "-m", "swebench", "plugins", "scheme"], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    for name in PEERS:
+        assert name in out.stdout
+        assert REGISTRY.get("scheme", name).properties["discretisation"] == "cells"
+
+
+@pytest.fixture
+def no_clawpack(monkeypatch):
+    """Clawpack made unimportable, as on a machine without the extra."""
+    for module in [m for m in sys.modules if m == "clawpack" or m.startswith("clawpack.")]:
+        monkeypatch.delitem(sys.modules, module)
+    monkeypatch.setitem(sys.modules, "clawpack", None)
+
+
+@pytest.mark.parametrize("scheme", PEERS)
+def test_a_run_without_clawpack_says_how_to_install_it(no_clawpack, scheme):
+    with pytest.raises(ConfigError, match=r'^PyClaw is not installed: pip install "shallowbench\[pyclaw\]"'):
+        run(RunConfig(scene="goutal-sf", scheme=scheme, n=20), REGISTRY)
+
+
+def test_the_cli_prints_the_missing_clawpack_as_one_line(no_clawpack, capsys, tmp_path):
+    study = tmp_path / "peer.toml"
+    study.write_text('name = "peer"\n[[sweep]]\nscene = "goutal-sf"\nscheme = "pyclaw-fwave"\nn = 20\n')
+    assert main(["run", str(study), "--no-store", "-q", "--executor", "serial", "-o", str(tmp_path / "out.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("swebench: error: ") and "PyClaw is not installed" in err and "\n" not in err
+
+
+def test_without_clawpack_the_peers_register_and_their_battery_skips(no_clawpack):
+    registry = load_registry()
+    assert not registry.broken
+    for name in PEERS:
+        entry = registry.get("scheme", name)
+        assert entry.properties["available"] is False
+        outcomes = {item.name: item.measure for item in scheme_battery(entry, registry)}
+        assert outcomes
+        from swebench.kit.checks.report import _evaluate  # the battery's own evaluation
+
+        for item in scheme_battery(entry, registry):
+            assert _evaluate(item).outcome == SKIPPED
+
+
+@pytest.mark.parametrize("key, value, allowed", [
+    ("order", 3, "1 or 2"), ("order", 1.0, "1 or 2"), ("order", True, "1 or 2"),
+    ("limiter", "van-leer", "minmod, superbee, vanleer, mc"), ("limiter", 2, "minmod, superbee, vanleer, mc"),
+])
+def test_order_and_limiter_are_checked(key, value, allowed):
+    with pytest.raises(ConfigError, match=f"{key} = .* is invalid; {key} must be {allowed}"):
+        RunConfig.from_dict({"scene": "goutal-sf", "scheme": "pyclaw-fwave", "n": 20, key: value})
+
+
+def test_the_peers_resolve_order_and_limiter():
+    first = RunConfig(scene="goutal-sf", scheme="pyclaw-fwave", n=20).resolve(REGISTRY)
+    assert (first.order, first.limiter, first.flux, first.source) == (1, None, None, None)
+    second = RunConfig(scene="goutal-sf", scheme="pyclaw-augmented", n=20, order=2).resolve(REGISTRY)
+    assert (second.order, second.limiter) == (2, "mc")
+    minmod = RunConfig(scene="goutal-sf", scheme="pyclaw-fwave", n=20, order=2, limiter="minmod").resolve(REGISTRY)
+    assert minmod.limiter == "minmod"
+
+
+@pytest.mark.parametrize("config, message", [
+    ({"scheme": "hydrostatic-upwind", "order": 2}, "order is set, but scheme 'hydrostatic-upwind' takes no order"),
+    ({"scheme": "sph-wb", "limiter": "mc"}, "limiter is set, but scheme 'sph-wb' takes no limiter"),
+    ({"scheme": "pyclaw-fwave", "limiter": "mc"}, "limiter = 'mc' is set with order = 1"),
+    ({"scheme": "pyclaw-fwave", "order": 1, "limiter": "minmod"}, "a limiter applies to order 2 only"),
+    ({"scheme": "pyclaw-fwave", "flux": "hll"}, "flux is set, but scheme 'pyclaw-fwave' takes no flux \\(it takes: none\\)"),
+    ({"scheme": "pyclaw-augmented", "source": "berthon-foucher"}, "takes no source"),
+    ({"scheme": "pyclaw-fwave", "kernel": "cubic-spline"}, "works on cells, not particles"),
+])
+def test_keys_a_scheme_does_not_take_are_refused(config, message):
+    with pytest.raises(ConfigError, match=message):
+        RunConfig(scene="goutal-sf", n=20, **config).resolve(REGISTRY)
+
+
+def test_the_paper_table_keeps_peer_rows_with_empty_paper_columns():
+    df = pd.DataFrame([
+        {"scene": "goutal-sf", "scheme": "sph-wb", "label": None, "n": 200, "l2_q": 0.1, "linf_q": 0.03,
+         "l2dx_q": 0.01, "status": "ok"},
+        {"scene": "goutal-sf", "scheme": "pyclaw-fwave", "label": None, "order": 1, "n": 200, "l2_q": 1e-12,
+         "linf_q": 1e-13, "l2dx_q": 1e-13, "status": "ok"},
+        {"scene": "goutal-sf", "scheme": "pyclaw-fwave", "label": None, "order": 2, "limiter": "mc", "n": 200,
+         "l2_q": 2e-12, "linf_q": 2e-13, "l2dx_q": 2e-13, "status": "ok"},
+    ])
+    table = paper_table(df)
+    assert list(table.scheme) == ["sph-wb", "pyclaw-fwave", "pyclaw-fwave order 2 mc"]
+    assert table.paper_l2.iloc[1:].isna().all() and table.l2.iloc[1] == 1e-12
+    peer_line = to_markdown(table).splitlines()[3]
+    assert "pyclaw-fwave" in peer_line and "| 1.00E-12 |" in peer_line and "|  |" in peer_line.replace("| |", "|  |")
+
+
+# -- with Clawpack ------------------------------------------------------------------------------
+
+@pytest.mark.pyclaw
+def test_subcritical_bump_first_order_fwave_keeps_the_discharge():
+    # The issue's measurement: N = 200, t = 600 s, CFL 0.45, first-order f-wave.
+    result = peer_run(scene="goutal-sf", scheme="pyclaw-fwave", n=200)
+    assert result.ok, result.reason
+    assert result.t_reached == pytest.approx(600.0, rel=1e-12)
+    assert np.abs(result.q - 4.42).max() < 1e-10
+    assert result.metrics["l1_h"] == pytest.approx(1.56e-5, rel=0.02)
+    cost = result.cost
+    assert cost["steps"] > 1000 and cost["wall_loop"] > 0 and cost["cpu_loop"] > 0
+    assert cost["wall_total"] >= cost["wall_loop"]
+    assert cost["ns_per_particle_step"] == pytest.approx(1e9 * cost["wall_loop"] / (200 * cost["steps"]))
+    assert math.isnan(result.metrics["mass_balance"])  # open domain: boundary fluxes are not known
+
+
+@pytest.mark.pyclaw
+@pytest.mark.slow
+def test_second_order_mc_converges_at_second_order_on_the_subcritical_bump():
+    errors = [peer_run(scene="goutal-sf", scheme="pyclaw-fwave", n=n, order=2).metrics["l1_h"] for n in (100, 400)]
+    eoc = math.log(errors[0] / errors[1]) / math.log(4)
+    assert eoc >= 1.8, errors
+
+
+@pytest.mark.pyclaw
+@pytest.mark.parametrize("scheme", PEERS)
+@pytest.mark.parametrize("order", [1, 2])
+def test_the_immersed_lake_stays_at_rest(scheme, order):
+    result = peer_run(scene="lake-immersed", scheme=scheme, n=80, order=order, steps=200)
+    assert result.ok, result.reason
+    assert np.abs(result.q).max() < 1e-12
+    assert np.abs(result.h + result.z - 0.5).max() < 1e-12
+    assert abs(result.metrics["mass_balance"]) < 1e-13  # a closed box
+
+
+@pytest.mark.pyclaw
+@pytest.mark.parametrize("scheme", PEERS)
+def test_the_stoker_dam_break_converges(scheme):
+    errors = [peer_run(scene="dam-break", scheme=scheme, n=n).metrics["l1_h"] for n in (100, 400)]
+    assert errors[0] < 0.15 and errors[1] < errors[0] / 2.0, errors
+
+
+@pytest.mark.pyclaw
+def test_too_many_steps_is_a_failed_run_with_its_reason():
+    result = peer_run(scene="goutal-sf", scheme="pyclaw-fwave", n=50, max_steps=10)
+    assert result.status == "failed" and result.reason == "maximum number of steps reached"
+    assert result.cost["steps"] == 10 and result.t_reached < 600.0 and result.fail_time == result.t_reached
+
+
+@pytest.mark.pyclaw
+def test_a_fixed_number_of_steps_is_a_finished_run():
+    result = peer_run(scene="dam-break", scheme="pyclaw-augmented", n=50, steps=20)
+    assert result.ok and result.cost["steps"] == 20 and 0 < result.t_reached < 0.05
