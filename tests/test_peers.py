@@ -43,7 +43,7 @@ def peer_run(**config):
 # -- always run -----------------------------------------------------------------------------
 
 def test_swebench_plugins_lists_the_peer_schemes():
-    out = subprocess.run([sys.executable, "-m", "swebench", "plugins", "scheme"], capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "swebench", "plugins", "--kind", "scheme"], capture_output=True,
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     for name in PEERS:
@@ -89,7 +89,7 @@ def test_without_clawpack_the_peers_register_and_their_battery_skips(no_clawpack
 
 @pytest.mark.parametrize("key, value, allowed", [
     ("order", 3, "1 or 2"), ("order", 1.0, "1 or 2"), ("order", True, "1 or 2"),
-    ("limiter", "van-leer", "minmod, superbee, vanleer, mc"), ("limiter", 2, "minmod, superbee, vanleer, mc"),
+    ("limiter", "van-leer", "one of minmod, superbee, vanleer, mc"), ("limiter", 2, "one of minmod, superbee, vanleer, mc"),
 ])
 def test_order_and_limiter_are_checked(key, value, allowed):
     with pytest.raises(ConfigError, match=f"{key} = .* is invalid; {key} must be {allowed}"):
@@ -131,8 +131,10 @@ def test_the_paper_table_keeps_peer_rows_with_empty_paper_columns():
     table = paper_table(df)
     assert list(table.scheme) == ["sph-wb", "pyclaw-fwave", "pyclaw-fwave order 2 mc"]
     assert table.paper_l2.iloc[1:].isna().all() and table.l2.iloc[1] == 1e-12
-    peer_line = to_markdown(table).splitlines()[3]
-    assert "pyclaw-fwave" in peer_line and "| 1.00E-12 |" in peer_line and "|  |" in peer_line.replace("| |", "|  |")
+    header, _, _, peer_line, _ = to_markdown(table).splitlines()
+    cells = dict(zip((c.strip() for c in header.split("|")), (c.strip() for c in peer_line.split("|"))))
+    assert cells["scheme"] == "pyclaw-fwave" and cells["l2"] == "1.00E-12"
+    assert cells["paper_l2"] == cells["paper_linf"] == cells["dev_l2"] == cells["dev_linf"] == ""
 
 
 # -- with Clawpack ------------------------------------------------------------------------------
@@ -155,9 +157,21 @@ def test_subcritical_bump_first_order_fwave_keeps_the_discharge():
 @pytest.mark.pyclaw
 @pytest.mark.slow
 def test_second_order_mc_converges_at_second_order_on_the_subcritical_bump():
+    # Measured: L1(h) = 5.739e-5 (N = 100), 4.066e-6 (N = 400): EOC 1.91. At this steady
+    # state every f-wave vanishes, so order 1 reaches the same fields (to 1e-13) and EOC.
     errors = [peer_run(scene="goutal-sf", scheme="pyclaw-fwave", n=n, order=2).metrics["l1_h"] for n in (100, 400)]
     eoc = math.log(errors[0] / errors[1]) / math.log(4)
     assert eoc >= 1.8, errors
+    assert errors == pytest.approx([5.739e-5, 4.066e-6], rel=0.01)
+
+
+@pytest.mark.pyclaw
+@pytest.mark.parametrize("scheme", PEERS)
+def test_order_two_is_more_accurate_on_a_dam_break(scheme):
+    # Measured at N = 100: L1(h) 0.063 -> 0.019 (f-wave), 0.068 -> 0.024 (augmented).
+    first, second = (peer_run(scene="dam-break", scheme=scheme, n=100, order=order).metrics["l1_h"]
+                     for order in (1, 2))
+    assert second < first / 2.5, (first, second)
 
 
 @pytest.mark.pyclaw
@@ -189,3 +203,76 @@ def test_too_many_steps_is_a_failed_run_with_its_reason():
 def test_a_fixed_number_of_steps_is_a_finished_run():
     result = peer_run(scene="dam-break", scheme="pyclaw-augmented", n=50, steps=20)
     assert result.ok and result.cost["steps"] == 20 and 0 < result.t_reached < 0.05
+
+
+@pytest.mark.pyclaw
+def test_the_fwave_solver_fails_on_a_dry_bed_and_says_why():
+    # Its Roe average (sqrt(hl) ul + sqrt(hr) ur) / (sqrt(hl) + sqrt(hr)) is 0/0 between two
+    # dry cells: a NaN at the first step, reported as a failed run, not a silent result.
+    result = peer_run(scene="ritter", scheme="pyclaw-fwave", n=100)
+    assert result.status == "failed" and result.reason == "non-finite value (NaN or inf)"
+    assert result.fail_time == 0.0 and result.fail_x is not None
+
+
+@pytest.mark.pyclaw
+def test_the_augmented_solver_runs_wet_dry_scenes():
+    lake = peer_run(scene="lake-emerged", scheme="pyclaw-augmented", n=80, steps=200)
+    assert lake.ok and np.abs(lake.q).max() < 1e-12 and abs(lake.metrics["mass_balance"]) < 1e-13
+    ritter = peer_run(scene="ritter", scheme="pyclaw-augmented", n=200, order=2)
+    assert ritter.ok and ritter.metrics["l1_h"] < 0.01, ritter.metrics
+
+
+@pytest.mark.pyclaw
+def test_the_solvers_warnings_are_counted_and_kept_off_stdout(tmp_path):
+    # In a fresh process: gfortran buffers its output and would print it at exit, into a
+    # command's CSV on stdout.
+    pyclaw()
+    code = ("from swebench.core.config import RunConfig; from swebench.core.registry import load_registry; "
+            "from swebench.runner.run import run; "
+            "r = run(RunConfig(scene='ritter', scheme='pyclaw-augmented', n=200, order=2), load_registry()); "
+            "print('warnings', r.diagnostics['negative_inputs'])")
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["warnings", "60"]  # measured: 60 depths set to zero
+
+
+@pytest.mark.pyclaw
+@pytest.mark.parametrize("h_edge, q_edge, ghost_h", [(0.5, 0.5, 0.66), (0.1, 1.0, 0.1)])
+def test_the_outflow_ghost_cells_follow_the_engines_rule(h_edge, q_edge, ghost_h):
+    # Subcritical (Fr = 0.45): the prescribed depth; supercritical (Fr = 10): extrapolated.
+    from swebench.core.scene import Boundary
+    from swebench.engine.pyclaw_peer import NUM_GHOST, _boundary, import_pyclaw
+
+    pyclaw_module, _ = import_pyclaw()
+    scene = REGISTRY.get("scene", "goutal-tf").obj
+    kind, outflow = _boundary(pyclaw_module, Boundary("outflow", depth=0.66), "upper", scene, 1e-10)
+    assert kind == pyclaw_module.BC.custom
+    qbc = np.zeros((2, 5 + 2 * NUM_GHOST))
+    qbc[:, -NUM_GHOST - 1] = h_edge, q_edge
+    outflow(None, None, 0.0, qbc, None, NUM_GHOST)
+    assert np.all(qbc[0, -NUM_GHOST:] == ghost_h) and np.all(qbc[1, -NUM_GHOST:] == q_edge)
+    _, inflow = _boundary(pyclaw_module, Boundary("inflow", discharge=1.53), "lower", scene, 1e-10)
+    qbc[:, NUM_GHOST] = 0.4, 0.2
+    inflow(None, None, 0.0, qbc, None, NUM_GHOST)
+    assert np.all(qbc[0, :NUM_GHOST] == 0.4) and np.all(qbc[1, :NUM_GHOST] == 1.53)
+
+
+@pytest.mark.pyclaw
+def test_importing_pyclaw_leaves_no_log_in_the_working_folder(tmp_path):
+    pyclaw()
+    out = subprocess.run([sys.executable, "-c", "from swebench.engine.pyclaw_peer import import_pyclaw; import_pyclaw()"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.pyclaw
+def test_bench_times_the_peer_scheme_beside_ours():
+    from swebench.analysis.bench import peer_comparison
+
+    pyclaw()
+    rows = peer_comparison(REGISTRY, n=40)
+    assert [r["scheme"] for r in rows] == ["pyclaw-fwave", "hydrostatic-upwind", "sph-wb"]
+    direct = run(RunConfig(scene="goutal-tf", scheme="pyclaw-fwave", n=40), REGISTRY)
+    assert rows[0]["steps"] == direct.cost["steps"] and rows[0]["cpu_s"] > 0
+    assert all(r["speedup_over_peer"] > 0 for r in rows[1:])

@@ -134,20 +134,30 @@ def table_wall_time(study_path: Path, jobs: int, cold: bool) -> dict:
             "memory_mb": "", "max_rss_mb": "", "wall_s": wall, "jobs": jobs}
 
 
-def peer_comparison(registry, n: int = 200) -> list[dict]:
-    """PyClaw against both schemes on the transcritical bump, same N, CFL and final time."""
-    from swebench.engine.pyclaw_peer import pyclaw_bump
+#: The peer timed by ``--pyclaw``: PyClaw's first-order f-wave scheme (plugins/peers.py).
+PEER = "pyclaw-fwave"
 
-    peer = min((pyclaw_bump(n=n) for _ in range(2)), key=lambda r: r["wall_s"])
-    rows = [{"benchmark": "peer", "scheme": peer["peer"], "n": n, "steps": peer["steps"],
-             "ns_per_particle_step": peer["ns_per_cell_step"], "wall_s": peer["wall_s"]}]
-    for scheme in ("hydrostatic-upwind", "sph-wb"):
-        run(RunConfig(scene=SCENE, scheme=scheme, n=n, steps=5), registry)
+
+def peer_comparison(registry, n: int = 200) -> list[dict]:
+    """PyClaw against both schemes on the transcritical bump: every run through
+    :func:`swebench.runner.run.run`, so the same N, CFL, final time and boundaries; best of two."""
+    rows = []
+    peer_wall = None
+    for scheme in (PEER, "hydrostatic-upwind", "sph-wb"):
+        run(RunConfig(scene=SCENE, scheme=scheme, n=n, steps=5), registry)  # compile, load or import once
         result = min((run(RunConfig(scene=SCENE, scheme=scheme, n=n), registry) for _ in range(2)),
                      key=lambda r: r.cost["wall_loop"])
-        rows.append({"benchmark": "versus_peer", "scheme": scheme, "n": n, "steps": result.cost["steps"],
-                     "ns_per_particle_step": result.cost["ns_per_particle_step"],
-                     "wall_s": result.cost["wall_loop"], "speedup_over_peer": peer["wall_s"] / result.cost["wall_loop"]})
+        if not result.ok:
+            raise SwebenchError(f"the {scheme} run of the PyClaw comparison failed: {result.reason}")
+        cost = result.cost
+        row = {"benchmark": "peer" if scheme == PEER else "versus_peer", "scheme": scheme, "n": n,
+               "steps": cost["steps"], "ns_per_particle_step": cost["ns_per_particle_step"],
+               "wall_s": cost["wall_loop"], "cpu_s": cost.get("cpu_loop", ""), "l2_q": result.metrics["l2_q"]}
+        if scheme == PEER:
+            peer_wall = cost["wall_loop"]
+        else:
+            row["speedup_over_peer"] = peer_wall / cost["wall_loop"]
+        rows.append(row)
     return rows
 
 
@@ -196,7 +206,7 @@ def configure_parser(p) -> None:
     p.add_argument("--no-cold", action="store_true", help="skip the cold-start (empty cache) table timing")
     options.add_jobs_option(p)
     p.add_argument("--pyclaw", action="store_true",
-                   help="also time Clawpack's PyClaw on the transcritical bump (optional extra [pyclaw])")
+                   help="also time the peer scheme pyclaw-fwave on the transcritical bump (optional extra [pyclaw])")
     p.add_argument("--budget", type=float, default=2e7, metavar="PARTICLE_STEPS",
                    help="particle-steps per timing (default 2e7)")
     p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")

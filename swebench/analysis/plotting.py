@@ -13,7 +13,7 @@ import pandas as pd  # noqa: E402
 
 # The plugin choices that tell two runs of a study apart (N aside).
 COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "layout",
-                    "jitter", "cfl")
+                    "jitter", "cfl", "order", "limiter")
 
 
 def combination_label(row, keys) -> str:

@@ -41,7 +41,8 @@ def paper_table(df: pd.DataFrame) -> pd.DataFrame:
 
     A run labelled differently from the paper's schemes (a kernel or h sensitivity run, say)
     is compared with the published value of its scheme, so every variant is measured
-    against the same reference.
+    against the same reference. A scheme without published values (a peer such as
+    pyclaw-fwave) keeps its rows, with empty paper and deviation columns.
     """
     rows = []
     for order, run in enumerate(df.to_dict("records")):
@@ -49,7 +50,7 @@ def paper_table(df: pd.DataFrame) -> pd.DataFrame:
         if case is None:
             continue
         label = run.get("label")
-        scheme = label if isinstance(label, str) and label else run.get("scheme")
+        scheme = label if isinstance(label, str) and label else _scheme_name(run)
         paper = PAPER_TABLE.get((case, scheme)) or PAPER_TABLE.get((case, run.get("scheme")))
         paper_l2, paper_linf = paper if paper else (math.nan, math.nan)
         l2, linf = _value(run, "l2_q"), _value(run, "linf_q")
@@ -64,6 +65,14 @@ def paper_table(df: pd.DataFrame) -> pd.DataFrame:
         })
     rows.sort(key=lambda r: r.pop("_key"))
     return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def _scheme_name(run) -> str:
+    """The run's scheme, with its order and limiter when second order (a peer scheme's
+    order 1 and 2 rows would otherwise look alike)."""
+    if _value(run, "order") == 2:
+        return f"{run.get('scheme')} order 2 {_text(run.get('limiter'))}".rstrip()
+    return run.get("scheme")
 
 
 def _text(value) -> str:

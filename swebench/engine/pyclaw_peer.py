@@ -46,6 +46,9 @@ class _Stopped(Exception):
 
 def import_pyclaw():
     """``(clawpack.pyclaw, clawpack.riemann)``, or one ConfigError saying how to install them."""
+    # The Fortran solvers' warnings must reach file descriptor 1 while it is redirected
+    # (see _fortran_output), not at exit from gfortran's buffer: read when the runtime loads.
+    os.environ.setdefault("GFORTRAN_UNBUFFERED_PRECONNECTED", "y")
     # PyClaw opens its log file 'pyclaw.log' in the working directory on import: keep it
     # out of the user's folder.
     with contextlib.chdir(tempfile.gettempdir()):
