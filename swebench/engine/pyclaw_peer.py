@@ -112,7 +112,9 @@ def simulate_pyclaw(config, scene: Scene, registry, riemann_solver: str) -> RunR
     result = finished_result(config, scene, fields, cost, ok=ok, t_reached=float(claw.solution.t), h0=h0,
                              volume=np.full(n, dx), reason=reason, fail_x=fail_x,
                              boundary_mass=0.0 if closed else None)
-    status = {key: float(solver.status[key]) if steps else math.nan for key in ("dtmin", "dtmax", "cflmax")}
+    # PyClaw's status starts at +-inf and records dt from the second step on.
+    status = {key: float(solver.status[key]) for key in ("dtmin", "dtmax", "cflmax")}
+    status = {key: value if math.isfinite(value) else math.nan for key, value in status.items()}
     # negative_inputs: the augmented solver's warnings of negative depths it set to zero.
     result.diagnostics.update(dt_reductions=retaken["rejected"], dt_min=status["dtmin"], dt_max=status["dtmax"],
                               cfl_max=status["cflmax"], negative_inputs=printed.count("Negative input"))
