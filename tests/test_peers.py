@@ -21,8 +21,7 @@ from swebench.cli.main import main
 from swebench.core.config import RunConfig
 from swebench.core.errors import ConfigError
 from swebench.core.registry import load_registry
-from swebench.kit.checks import SKIPPED
-from swebench.kit.checks.scheme import scheme_battery
+from swebench.kit.checks import SKIPPED, check
 from swebench.runner.formats import to_markdown
 from swebench.runner.run import run
 
@@ -79,12 +78,9 @@ def test_without_clawpack_the_peers_register_and_their_battery_skips(no_clawpack
     for name in PEERS:
         entry = registry.get("scheme", name)
         assert entry.properties["available"] is False
-        outcomes = {item.name: item.measure for item in scheme_battery(entry, registry)}
-        assert outcomes
-        from swebench.kit.checks.report import _evaluate  # the battery's own evaluation
-
-        for item in scheme_battery(entry, registry):
-            assert _evaluate(item).outcome == SKIPPED
+        report = check(registry, "scheme", name)
+        assert report.checks and all(c.outcome == SKIPPED for c in report.checks), report.format()
+        assert "needs the optional package 'clawpack'" in report.format()
 
 
 @pytest.mark.parametrize("key, value, allowed", [
@@ -241,9 +237,9 @@ def test_the_solvers_warnings_are_counted_and_kept_off_stdout(tmp_path):
 def test_the_outflow_ghost_cells_follow_the_engines_rule(h_edge, q_edge, ghost_h):
     # Subcritical (Fr = 0.45): the prescribed depth; supercritical (Fr = 10): extrapolated.
     from swebench.core.scene import Boundary
-    from swebench.engine.pyclaw_peer import NUM_GHOST, _boundary, import_pyclaw
+    from swebench.engine.pyclaw_peer import NUM_GHOST, _boundary
 
-    pyclaw_module, _ = import_pyclaw()
+    pyclaw_module = pyclaw()
     scene = REGISTRY.get("scene", "goutal-tf").obj
     kind, outflow = _boundary(pyclaw_module, Boundary("outflow", depth=0.66), "upper", scene, 1e-10)
     assert kind == pyclaw_module.BC.custom
@@ -276,3 +272,23 @@ def test_bench_times_the_peer_scheme_beside_ours():
     direct = run(RunConfig(scene="goutal-tf", scheme="pyclaw-fwave", n=40), REGISTRY)
     assert rows[0]["steps"] == direct.cost["steps"] and rows[0]["cpu_s"] > 0
     assert all(r["speedup_over_peer"] > 0 for r in rows[1:])
+
+
+@pytest.mark.pyclaw
+def test_a_boundary_kind_the_peers_do_not_implement_is_refused_with_one_message():
+    from types import SimpleNamespace
+
+    from swebench.engine.pyclaw_peer import _boundary
+
+    pyclaw_module = pyclaw()
+    scene = REGISTRY.get("scene", "goutal-tf").obj
+    with pytest.raises(ConfigError, match="the lower boundary is 'tidal', which the PyClaw peers do not implement; "
+                                          "they take inflow, outflow, wall, transmissive, periodic"):
+        _boundary(pyclaw_module, SimpleNamespace(kind="tidal"), "lower", scene, 1e-10)
+
+
+@pytest.mark.pyclaw
+@pytest.mark.parametrize("scene", ["flat-periodic", "closed-bump"])
+def test_closed_and_periodic_domains_keep_their_mass(scene):
+    result = peer_run(scene=scene, scheme="pyclaw-fwave", n=100, order=2)
+    assert result.ok and abs(result.metrics["mass_balance"]) < 1e-13

@@ -73,9 +73,8 @@ def simulate_pyclaw(config, scene: Scene, registry, riemann_solver: str) -> RunR
     t0 = time.perf_counter()
     pyclaw, riemann = import_pyclaw()
     n = config.n
-    a, b = scene.domain
-    dx = (b - a) / n
-    domain = pyclaw.Domain(pyclaw.Dimension(a, b, n, name="x"))
+    dx = scene.length / n
+    domain = pyclaw.Domain(pyclaw.Dimension(*scene.domain, n, name="x"))
     state = pyclaw.State(domain, 2, 1)
     xc = state.grid.x.centers
     h0, q0, z0 = scene.initial_state(xc)
@@ -87,15 +86,7 @@ def simulate_pyclaw(config, scene: Scene, registry, riemann_solver: str) -> RunR
     solver = _solver(pyclaw, getattr(riemann, riemann_solver), config, scene, dry_tol)
     retaken = _guard(solver)
     solver.dt_initial = _first_dt(h0, q0, scene.g, dx, config.cfl, dry_tol)
-    claw = pyclaw.Controller()
-    claw.solution = pyclaw.Solution(state, domain)
-    claw.solver = solver
-    claw.output_format = None
-    claw.keep_copy = False
-    claw.verbosity = 0
-    claw.num_output_times = 1
-    # A fixed number of steps: PyClaw stops at max_steps before an unreachable final time.
-    claw.tfinal = 1e300 if config.steps else config.t_end
+    claw = _controller(pyclaw, pyclaw.Solution(state, domain), solver, config)
     t1 = time.perf_counter()
     c1 = time.process_time()
     stop, printed = _run(claw)
@@ -112,13 +103,31 @@ def simulate_pyclaw(config, scene: Scene, registry, riemann_solver: str) -> RunR
     result = finished_result(config, scene, fields, cost, ok=ok, t_reached=float(claw.solution.t), h0=h0,
                              volume=np.full(n, dx), reason=reason, fail_x=fail_x,
                              boundary_mass=0.0 if closed else None)
+    result.diagnostics.update(_diagnostics(solver, retaken, printed))
+    return result
+
+
+def _controller(pyclaw, solution, solver, config):
+    claw = pyclaw.Controller()
+    claw.solution = solution
+    claw.solver = solver
+    claw.output_format = None  # nothing written to disk
+    claw.keep_copy = False
+    claw.verbosity = 0
+    claw.num_output_times = 1
+    # A fixed number of steps: PyClaw stops at max_steps before an unreachable final time.
+    claw.tfinal = 1e300 if config.steps else config.t_end
+    return claw
+
+
+def _diagnostics(solver, retaken: dict, printed: str) -> dict:
+    """Steps taken again, PyClaw's dt range and largest Courant number, and the augmented
+    solver's warnings of negative depths it set to zero."""
     # PyClaw's status starts at +-inf and records dt from the second step on.
     status = {key: float(solver.status[key]) for key in ("dtmin", "dtmax", "cflmax")}
     status = {key: value if math.isfinite(value) else math.nan for key, value in status.items()}
-    # negative_inputs: the augmented solver's warnings of negative depths it set to zero.
-    result.diagnostics.update(dt_reductions=retaken["rejected"], dt_min=status["dtmin"], dt_max=status["dtmax"],
-                              cfl_max=status["cflmax"], negative_inputs=printed.count("Negative input"))
-    return result
+    return {"dt_reductions": retaken["rejected"], "dt_min": status["dtmin"], "dt_max": status["dtmax"],
+            "cfl_max": status["cflmax"], "negative_inputs": printed.count("Negative input")}
 
 
 def _solver(pyclaw, riemann_module, config, scene: Scene, dry_tol: float):
