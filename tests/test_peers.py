@@ -21,6 +21,7 @@ from swebench.cli.main import main
 from swebench.core.config import RunConfig
 from swebench.core.errors import ConfigError
 from swebench.core.registry import load_registry
+from swebench.engine.pyclaw_peer import import_pyclaw
 from swebench.kit.checks import SKIPPED, check
 from swebench.runner.formats import to_markdown
 from swebench.runner.run import run
@@ -30,8 +31,13 @@ REGISTRY = load_registry()
 
 
 def pyclaw():
-    """Skip the test when Clawpack is not importable."""
-    return pytest.importorskip("clawpack.pyclaw", reason="Clawpack is not installed (extra [pyclaw])")
+    """clawpack.pyclaw, imported as the peers import it (its log file kept out of the working
+    folder); skips the test when Clawpack is not importable."""
+    pytest.importorskip("clawpack", reason="Clawpack is not installed (extra [pyclaw])")
+    try:
+        return import_pyclaw()[0]
+    except ConfigError as exc:
+        pytest.skip(str(exc))
 
 
 def peer_run(**config):
