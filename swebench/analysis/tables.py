@@ -48,7 +48,7 @@ def paper_table(df: pd.DataFrame) -> pd.DataFrame:
     """
     placed = df[[case_of(s) is not None for s in df["scene"]]] if "scene" in df else df.iloc[:0]
     # Choices beyond flux, kernel and h/dx get a column when they tell runs apart (a cfl sweep).
-    extra = [k for k in varying(placed, CHOICE_KEYS) if k not in COLUMNS]
+    extra = [k for k in varying(placed, CHOICE_KEYS) if k not in COLUMNS and k not in ("order", "limiter")]
     rows = []
     for order, run in enumerate(placed.to_dict("records")):
         case = case_of(run.get("scene"))
@@ -89,12 +89,28 @@ def unplaced_runs(df: pd.DataFrame) -> list[str]:
 
 def _table_scheme(run: dict) -> str:
     label = run.get("label")
-    return label if isinstance(label, str) and label else run.get("scheme")
+    return label if isinstance(label, str) and label else _scheme_name(run)
+
+
+def _scheme_name(run) -> str:
+    """The run's scheme, with its order and limiter when second order (a peer scheme's
+    order 1 and 2 rows would otherwise look alike)."""
+    if _value(run, "order") == 2:
+        return f"{run.get('scheme')} order 2 {_text(run.get('limiter'))}".rstrip()
+    return run.get("scheme")
 
 
 def _published(case: str, run: dict):
     """(L2, Linf) published for the run's label or scheme on ``case``; None if there is none."""
     return PAPER_TABLE.get((case, _table_scheme(run))) or PAPER_TABLE.get((case, run.get("scheme")))
+
+
+def _scheme_name(run) -> str:
+    """The run's scheme, with its order and limiter when second order (a peer scheme's
+    order 1 and 2 rows would otherwise look alike)."""
+    if _value(run, "order") == 2:
+        return f"{run.get('scheme')} order 2 {_text(run.get('limiter'))}".rstrip()
+    return run.get("scheme")
 
 
 def _text(value) -> str:

@@ -7,7 +7,7 @@ from typing import Iterator
 
 import numpy as np
 
-from swebench.kit.checks.report import ROUND_OFF, Item, Measure
+from swebench.kit.checks.report import ROUND_OFF, CheckSkipped, Item, Measure
 from swebench.kit.checks.runs import _bind, _run, smoke_run
 
 #: The constant the datum check adds to the topography.
@@ -15,10 +15,19 @@ DATUM_SHIFT = 0.5
 
 
 def scheme_battery(entry, registry) -> Iterator[Item]:
+    available = entry.properties.get("available", True)
     for scene in ("dam-break", "lake-immersed", "flat-closed"):
-        yield Item(f"smoke[{scene}]", True, _bind(smoke_run, registry, scene=scene, scheme=entry.name))
-    yield Item(f"datum[goutal-tf, s = {DATUM_SHIFT:g}]", False,
-               _bind(datum_sensitivity, registry, scene="goutal-tf", scheme=entry.name))
+        measure = _bind(smoke_run, registry, scene=scene, scheme=entry.name)
+        yield Item(f"smoke[{scene}]", True, measure if available else _unavailable(entry))
+    datum = _bind(datum_sensitivity, registry, scene="goutal-tf", scheme=entry.name)
+    yield Item(f"datum[goutal-tf, s = {DATUM_SHIFT:g}]", False, datum if available else _unavailable(entry))
+
+
+def _unavailable(entry):
+    def skip():
+        raise CheckSkipped(f"scheme {entry.name!r} needs the optional package {entry.properties.get('peer')!r}, "
+                           "which is not installed")
+    return skip
 
 
 def datum_sensitivity(registry, shift=DATUM_SHIFT, **config) -> Measure:
