@@ -16,6 +16,8 @@ from swebench.core.errors import ConfigError
 LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
                "xbar_average": "average", "source": "source"}
+# Plugin keys every scheme takes (not chosen by the scheme's defaults), with their defaults.
+RUN_PLUGIN_KEYS = {"integrator": "integrator"}
 # Keys that only make sense on particles.
 PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
 
@@ -35,6 +37,7 @@ class RunConfig:
     pair_average: str | None = None
     xbar_average: str | None = None
     source: str | None = None
+    integrator: str = "euler"
     layout: str | None = None
     jitter: float | None = None
     renormalise: bool | None = None
@@ -101,6 +104,9 @@ class RunConfig:
             value = getattr(self, key)
             if value is not None and not isinstance(value, str):
                 bad(key, "a plugin name (a string)")
+        for key in RUN_PLUGIN_KEYS:
+            if not isinstance(getattr(self, key), str):
+                bad(key, "a plugin name (a string)")
 
     def resolve(self, registry, where: str = "run") -> "RunConfig":
         """This configuration with every default filled in and every name checked."""
@@ -128,6 +134,8 @@ class RunConfig:
                 continue
             entry = registry.get(kind, name, f"{where}: {key}")
             _check_role(entry, key, scheme, where)
+        for key, kind in RUN_PLUGIN_KEYS.items():
+            registry.get(kind, getattr(resolved, key), f"{where}: {key}")
         # Without a source plugin the scheme works on (h, hu) (the hydrostatic reconstruction).
         hx_variables = (resolved.source is not None
                         and registry.get("source", resolved.source).properties["variables"] == "HX")

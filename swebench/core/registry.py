@@ -1,4 +1,5 @@
-"""The plugin registry: what kernels, fluxes, averages, sources, scenes and schemes exist.
+"""The plugin registry: what kernels, fluxes, averages, sources, scenes, schemes and time
+integrators exist.
 
 Every plugin, built-in or third-party, is a module that implements the
 ``swebench_register(registry)`` hook (see :mod:`swebench.hookspecs`) and calls the
@@ -15,6 +16,7 @@ import importlib
 import importlib.metadata
 import importlib.util
 import inspect
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,7 +27,7 @@ import pluggy
 from swebench.core import hookspecs
 from swebench.core.errors import PluginError
 
-KINDS = ("kernel", "flux", "average", "source", "scene", "scheme")
+KINDS = ("kernel", "flux", "average", "source", "scene", "scheme", "integrator")
 ENTRY_POINT_GROUP = "swebench.plugins"
 
 # Roles an average plays in the hybrid scheme (spec section 4).
@@ -215,6 +217,24 @@ class Registry:
         return self._add("scheme", scheme.name, scheme, summary or scheme.summary, reference,
                          props, scheme.__doc__)
 
+    def add_integrator(self, name, *, alpha, beta, order, reference, summary="", doc="", **properties) -> Entry:
+        """Register an explicit time integrator in Shu-Osher form, as data the loops compile in.
+
+        Stage k = 1..s is U(k) = alpha[k] U^n + beta[k] (U(k-1) + dt L(U(k-1))), U(0) = U^n,
+        and U^{n+1} = U(s): each stage is a combination of U^n and an Euler step of the whole
+        dt. ``order`` is the declared order of accuracy; ``swebench check integrator NAME``
+        checks it, and that the weights are convex (alpha, beta >= 0, alpha + beta = 1).
+        """
+        self._attempt("integrator", name)
+        obj = Integrator(_coefficients(name, "alpha", alpha), _coefficients(name, "beta", beta))
+        if len(obj.alpha) != len(obj.beta):
+            raise PluginError(f"integrator {name!r}: alpha has {len(obj.alpha)} stages and beta {len(obj.beta)}; "
+                              "give one alpha and one beta per stage")
+        if not (isinstance(order, int) and not isinstance(order, bool) and order >= 1):
+            raise PluginError(f"integrator {name!r}: order must be a positive integer, got {order!r}")
+        props = {"stages": obj.stages, "order": order, "alpha": obj.alpha, "beta": obj.beta, **properties}
+        return self._add("integrator", name, obj, summary, reference, props, doc)
+
     def _attempt(self, kind: str, name) -> None:
         if isinstance(name, str):
             self._attempted.append((kind, name))
@@ -269,6 +289,32 @@ class Registry:
         close = difflib.get_close_matches(str(name), list(table), n=1)
         hint = f" Did you mean {close[0]!r}?" if close else ""
         raise PluginError(f"{at}unknown {kind} {name!r}. Available: {', '.join(sorted(table)) or 'none'}.{hint}")
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """Shu-Osher coefficients of an explicit integrator: stage k combines U^n (weight
+    alpha[k]) and the Euler step from stage k - 1 (weight beta[k])."""
+
+    alpha: tuple[float, ...]
+    beta: tuple[float, ...]
+
+    @property
+    def stages(self) -> int:
+        return len(self.alpha)
+
+
+def _coefficients(name: str, which: str, values) -> tuple[float, ...]:
+    """``values`` as a non-empty tuple of finite floats, or a PluginError saying what is wrong."""
+    try:
+        coefficients = tuple(float(v) for v in values if not isinstance(v, bool))
+        valid = len(coefficients) == len(values) > 0 and all(math.isfinite(v) for v in coefficients)
+    except (TypeError, ValueError):
+        valid = False
+    if not valid:
+        raise PluginError(f"integrator {name!r}: {which} must be a non-empty sequence of finite numbers "
+                          f"(one per stage), got {values!r}")
+    return coefficients
 
 
 @dataclass(frozen=True)

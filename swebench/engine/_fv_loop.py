@@ -3,6 +3,8 @@
 # HYDROSTATIC_RECONSTRUCTION (compile-time): Audusse et al. (2004) on U = (h, hu) instead of
 # the hydrostatic upwind scheme; the flux is then the only plugin (pair_average and source
 # are unbound and their branches are compiled out).
+# STAGES, ALPHA, BETA (compile-time): the integrator's Shu-Osher coefficients; with one stage
+# the loop is the plain explicit Euler loop.
 
 D_STEPS = 0
 D_TIME = 1
@@ -47,11 +49,99 @@ def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF):
     return amax
 
 
+@njit(cache=True, inline="always")
+def state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF):
+    """Ghosts, primitive variables and face fluxes of the state (h, q); returns the largest
+    wave speed."""
+    apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
+    primitives(h, q, z, H, X, Wq, C, g, dry_tol)
+    return face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF)
+
+
+@njit(cache=True, inline="always")
+def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, alpha, beta):
+    """(h_new, q_new) = an Euler step with lam = dt/dx from (h, q) with the face fluxes at
+    hand; with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
+    alpha U^n + beta (Euler step) before the depth is checked.
+
+    Returns (bad, not_finite, clamped): the cell whose depth is negative or non-finite (-1:
+    none), whether it is non-finite, and the depths clamped to 0.
+    """
+    bad = -1
+    not_finite = False
+    clamped = 0
+    for i in range(1, n + 1):
+        if HYDROSTATIC_RECONSTRUCTION:
+            # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
+            s = 0.5 * g * (XF[i] - HF[i - 1])
+        else:
+            s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
+        hn = h[i] - lam * (FH[i] - FH[i - 1])
+        qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
+        if STAGES > 1:
+            hn = alpha * h_n[i] + beta * hn
+            qn = alpha * q_n[i] + beta * qn
+        if not (math.isfinite(hn) and math.isfinite(qn)):
+            bad = i
+            not_finite = True
+            break
+        if hn < 0.0:
+            if hn < -depth_tol:
+                bad = i
+                break
+            hn = 0.0
+            clamped += 1
+        if DRY and hn <= dry_tol:
+            qn = 0.0
+        h_new[i] = hn
+        q_new[i] = qn
+    return bad, not_finite, clamped
+
+
+@njit(cache=True)
+def runge_kutta_step(dt, dx, retry, h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, depth_tol,
+                     H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n):
+    """The STAGES stages of one step of length dt from U^n = (h, q), a copy of which is in
+    (h_n, q_n). The first stage's face fluxes are at hand unless ``retry`` (a retry with a
+    halved dt). Ghosts are set before, and the depth checked after, every stage; U^{n+1} is
+    left in (h_new, q_new) and (h, q) back at U^n, as after an Euler step.
+
+    Returns cell_pass's (bad, not_finite, clamped) over all the stages, and the mass that
+    entered through the boundaries during the step.
+    """
+    n = h.size - 2
+    lam = dt / dx
+    clamped = 0
+    boundary_mass = 0.0
+    bad = -1
+    not_finite = False
+    for stage in range(STAGES):
+        if stage > 0 or retry:
+            state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF)
+        bad, not_finite, c = cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
+                                       h_new, q_new, h_n, q_n, ALPHA[stage], BETA[stage])
+        clamped += c
+        if bad >= 0:
+            break
+        # Stage mass = alpha M^n + beta (previous stage's + dt * inflow): when alpha + beta = 1,
+        # what entered by this stage is beta (what entered by the previous one + dt * inflow).
+        boundary_mass = BETA[stage] * (boundary_mass + dt * (FH[0] - FH[n]))
+        if stage < STAGES - 1:
+            for i in range(1, n + 1):
+                h[i] = h_new[i]
+                q[i] = q_new[i]
+    for i in range(1, n + 1):
+        h[i] = h_n[i]
+        q[i] = q_n[i]
+    return bad, not_finite, clamped, boundary_mass
+
+
 @njit(cache=True)
 def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
            g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol, max_dt_halvings,
-           H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, diag):
-    """Explicit Euler steps of the finite-volume scheme until t_end (or failure, or steady state)."""
+           H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, diag):
+    """Steps of the finite-volume scheme with the compiled-in integrator until t_end (or
+    failure, or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler)."""
     n = h.size - 2
     # Resumes where the last call stopped: the driver calls again until the status changes.
     t = diag[D_TIME]
@@ -68,38 +158,27 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             break
         if step >= stop_step:
             break
-        apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
-        primitives(h, q, z, H, X, Wq, C, g, dry_tol)
-        amax = face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF)
+        if STAGES > 1:
+            for i in range(1, n + 1):
+                h_n[i] = h[i]
+                q_n[i] = q[i]
+        # The time step is chosen once, from the state at the start of the step.
+        amax = state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF)
         dt = cfl * dx / amax if amax > 0.0 else t_end - t
         if t + dt > t_end:
             dt = t_end - t
         for halving in range(MAX_DT_HALVINGS + 1):
-            lam = dt / dx
-            bad = -1
-            clamped = 0
-            for i in range(1, n + 1):
-                if HYDROSTATIC_RECONSTRUCTION:
-                    # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
-                    s = 0.5 * g * (XF[i] - HF[i - 1])
-                else:
-                    s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
-                hn = h[i] - lam * (FH[i] - FH[i - 1])
-                qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
-                if not (math.isfinite(hn) and math.isfinite(qn)):
-                    bad = i
-                    status = NOT_FINITE
-                    break
-                if hn < 0.0:
-                    if hn < -depth_tol:
-                        bad = i
-                        break
-                    hn = 0.0
-                    clamped += 1
-                if DRY and hn <= dry_tol:
-                    qn = 0.0
-                h_new[i] = hn
-                q_new[i] = qn
+            if STAGES == 1:
+                lam = dt / dx
+                bad, not_finite, clamped = cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
+                                                     h_new, q_new, h_n, q_n, 0.0, 1.0)
+                boundary_mass = dt * (FH[0] - FH[n])
+            else:
+                bad, not_finite, clamped, boundary_mass = runge_kutta_step(
+                    dt, dx, halving > 0, h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, depth_tol,
+                    H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n)
+            if not_finite:
+                status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:
                 break
             dt *= 0.5
@@ -126,7 +205,7 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
         t += dt
         step += 1
         diag[D_CLAMPED] += clamped
-        diag[D_BOUNDARY_MASS] += dt * (FH[0] - FH[n])
+        diag[D_BOUNDARY_MASS] += boundary_mass
         diag[D_DT_MIN] = min(diag[D_DT_MIN], dt)
         diag[D_DT_MAX] = max(diag[D_DT_MAX], dt)
         diag[D_RESIDUAL] = residual / dt

@@ -1,6 +1,8 @@
 # Template of the hybrid SPH-FV time loop (spec sections 3-4); see codegen.py.
 # Pairs (pl[p], pr[p]) have x[pl] < x[pr]; wl[p] = w_R W'_LR (weight into L) and
 # wr[p] = w_L W'_RL (weight into R), with W'_ij = dW(x_i - x_j)/dx_i.
+# STAGES, ALPHA, BETA (compile-time): the integrator's Shu-Osher coefficients; with one stage
+# the loop is the plain explicit Euler loop.
 
 # Slots of the diagnostics array read by swebench.engine.simulate.
 D_STEPS = 0
@@ -36,13 +38,158 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
     return amax
 
 
+@njit(cache=True, inline="always")
+def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values, edge,
+                 g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H):
+    """Ghosts, primitive variables and pair fluxes of the state (h, q); returns the largest
+    wave speed and the rate sum ghost_weight * X_ij F_h,ij at which mass enters."""
+    apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
+    primitives(h, q, z, H, X, Wq, C, g, dry_tol)
+    amax = pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
+    inflow = 0.0
+    for k in range(ghost_pair.size):
+        inflow += ghost_weight[k] * m_h[ghost_pair[k]]
+    return amax, inflow
+
+
+@njit(cache=True, inline="always")
+def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
+                  g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, alpha, beta):
+    """(h_new, q_new) = an Euler step of length dt from (h, q) with the pair fluxes at hand;
+    with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
+    alpha U^n + beta (Euler step) before the depth is checked.
+
+    Returns (bad, not_finite, clamped, outside, excursion): the particle whose depth is
+    negative or non-finite (-1: none), whether it is non-finite, the depths clamped to 0,
+    and the X-bar range diagnostics.
+    """
+    bad = -1
+    not_finite = False
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    for i in range(real_lo, real_hi):
+        x_t = X[i]
+        mass = 0.0
+        mom = 0.0
+        mn = 0.0
+        md = 0.0
+        ma = 0.0
+        mb = 0.0
+        # X-bar is checked against the range of the pair averages X_ij and X~_i first
+        # (values at hand); the neighbours' X_j are read only when it falls outside.
+        xlo = x_t
+        xhi = x_t
+        if NB_WIDTH > 0:
+            k0 = (i - real_lo) * NB_WIDTH
+            k1 = k0 + NB_WIDTH
+        else:
+            k0 = nb_ptr[i - real_lo]
+            k1 = nb_ptr[i - real_lo + 1]
+        for k in range(k0, k1):
+            p = i - real_lo + k - k0 if NEAREST_LATTICE else nb_pair[k]
+            w = nb_w[k]
+            x_p = m_x[p]
+            z_p = m_H[p] * (1.0 - x_p)
+            mass += w * m_h[p]
+            mom += w * m_q[p]
+            mn += w * x_p * x_p
+            md += w * (x_p - x_t)
+            ma += w * x_p * m_H[p] * z_p
+            mb += w * z_p
+            xlo = min(xlo, x_p)
+            xhi = max(xhi, x_p)
+        if HX_VARIABLES:
+            xbar = xbar_average(mn, md, s1[i], sabs[i], x_t)
+            if xbar < xlo - 1e-12 or xbar > xhi + 1e-12:
+                xlo = x_t
+                xhi = x_t
+                for k in range(k0, k1):
+                    x_j = X[nb_other[k]]
+                    xlo = min(xlo, x_j)
+                    xhi = max(xhi, x_j)
+                gap = max(xlo - xbar, xbar - xhi)
+                if gap > 1e-12:
+                    outside += 1
+                    excursion = max(excursion, gap)
+        else:
+            xbar = x_t
+        s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
+        hn = h[i] - 2.0 * dt * mass
+        qn = q[i] - 2.0 * dt * mom + dt * s
+        if STAGES > 1:
+            hn = alpha * h_n[i] + beta * hn
+            qn = alpha * q_n[i] + beta * qn
+        if not (math.isfinite(hn) and math.isfinite(qn)):
+            bad = i
+            not_finite = True
+            break
+        if hn < 0.0:
+            if hn < -depth_tol:
+                bad = i
+                break
+            hn = 0.0
+            clamped += 1
+        if DRY and hn <= dry_tol:
+            qn = 0.0
+        h_new[i] = hn
+        q_new[i] = qn
+    return bad, not_finite, clamped, outside, excursion
+
+
+@njit(cache=True)
+def runge_kutta_step(dt, retry, inflow, h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
+                     nb_ptr, nb_pair, nb_other, nb_w, ghost_pair, ghost_weight,
+                     ghost, mirror, side, kinds, values, edge, g, dry_tol, depth_tol,
+                     H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n):
+    """The STAGES stages of one step of length dt from U^n = (h, q), a copy of which is in
+    (h_n, q_n). The first stage's pair fluxes are at hand (mass inflow rate ``inflow``)
+    unless ``retry`` (a retry with a halved dt). Ghosts are set before, and the depth checked
+    after, every stage; U^{n+1} is left in (h_new, q_new) and (h, q) back at U^n, as after
+    an Euler step.
+
+    Returns particle_pass's (bad, not_finite, clamped, outside, excursion) over all the
+    stages, and the mass that entered through the boundaries during the step.
+    """
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    boundary_mass = 0.0
+    bad = -1
+    not_finite = False
+    for stage in range(STAGES):
+        if stage > 0 or retry:
+            _, inflow = state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds,
+                                     values, edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H)
+        bad, not_finite, c, o, e = particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair,
+                                                 nb_other, nb_w, g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H,
+                                                 h_new, q_new, h_n, q_n, ALPHA[stage], BETA[stage])
+        clamped += c
+        outside += o
+        excursion = max(excursion, e)
+        if bad >= 0:
+            break
+        # Stage mass = alpha M^n + beta (previous stage's + dt * inflow): when alpha + beta = 1,
+        # what entered by this stage is beta (what entered by the previous one + dt * inflow).
+        boundary_mass = BETA[stage] * (boundary_mass + dt * inflow)
+        if stage < STAGES - 1:
+            for i in range(real_lo, real_hi):
+                h[i] = h_new[i]
+                q[i] = q_new[i]
+    for i in range(real_lo, real_hi):
+        h[i] = h_n[i]
+        q[i] = q_n[i]
+    return bad, not_finite, clamped, outside, excursion, boundary_mass
+
+
 @njit(cache=True)
 def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             nb_ptr, nb_pair, nb_other, nb_w, ghost_pair, ghost_weight,
             ghost, mirror, side, kinds, values, edge,
             g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol, max_dt_halvings,
-            H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, diag):
-    """Explicit Euler steps of the hybrid scheme until t_end (or failure, or steady state).
+            H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, diag):
+    """Steps of the hybrid scheme with the compiled-in integrator until t_end (or failure,
+    or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler).
 
     Particle i's pairs are nb_pair[nb_ptr[r]:nb_ptr[r + 1]], r = i - real_lo, with the other
     particle nb_other and the weight nb_w = w_j W'_ij of the pair in sums at i; when every
@@ -71,84 +218,30 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             break
         if step >= stop_step:
             break
-        apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
-        primitives(h, q, z, H, X, Wq, C, g, dry_tol)
-        amax = pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
-        inflow = 0.0
-        for k in range(ghost_pair.size):
-            inflow += ghost_weight[k] * m_h[ghost_pair[k]]
+        if STAGES > 1:
+            for i in range(real_lo, real_hi):
+                h_n[i] = h[i]
+                q_n[i] = q[i]
+        # The time step is chosen once, from the state at the start of the step.
+        amax, inflow = state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values,
+                                    edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H)
         rate = smax * amax
         dt = cfl / rate if rate > 0.0 else t_end - t
         if t + dt > t_end:
             dt = t_end - t
         for halving in range(MAX_DT_HALVINGS + 1):
-            bad = -1
-            clamped = 0
-            outside = 0
-            excursion = 0.0
-            for i in range(real_lo, real_hi):
-                x_t = X[i]
-                mass = 0.0
-                mom = 0.0
-                mn = 0.0
-                md = 0.0
-                ma = 0.0
-                mb = 0.0
-                # X-bar is checked against the range of the pair averages X_ij and X~_i first
-                # (values at hand); the neighbours' X_j are read only when it falls outside.
-                xlo = x_t
-                xhi = x_t
-                if NB_WIDTH > 0:
-                    k0 = (i - real_lo) * NB_WIDTH
-                    k1 = k0 + NB_WIDTH
-                else:
-                    k0 = nb_ptr[i - real_lo]
-                    k1 = nb_ptr[i - real_lo + 1]
-                for k in range(k0, k1):
-                    p = i - real_lo + k - k0 if NEAREST_LATTICE else nb_pair[k]
-                    w = nb_w[k]
-                    x_p = m_x[p]
-                    z_p = m_H[p] * (1.0 - x_p)
-                    mass += w * m_h[p]
-                    mom += w * m_q[p]
-                    mn += w * x_p * x_p
-                    md += w * (x_p - x_t)
-                    ma += w * x_p * m_H[p] * z_p
-                    mb += w * z_p
-                    xlo = min(xlo, x_p)
-                    xhi = max(xhi, x_p)
-                if HX_VARIABLES:
-                    xbar = xbar_average(mn, md, s1[i], sabs[i], x_t)
-                    if xbar < xlo - 1e-12 or xbar > xhi + 1e-12:
-                        xlo = x_t
-                        xhi = x_t
-                        for k in range(k0, k1):
-                            x_j = X[nb_other[k]]
-                            xlo = min(xlo, x_j)
-                            xhi = max(xhi, x_j)
-                        gap = max(xlo - xbar, xbar - xhi)
-                        if gap > 1e-12:
-                            outside += 1
-                            excursion = max(excursion, gap)
-                else:
-                    xbar = x_t
-                s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
-                hn = h[i] - 2.0 * dt * mass
-                qn = q[i] - 2.0 * dt * mom + dt * s
-                if not (math.isfinite(hn) and math.isfinite(qn)):
-                    bad = i
-                    status = NOT_FINITE
-                    break
-                if hn < 0.0:
-                    if hn < -depth_tol:
-                        bad = i
-                        break
-                    hn = 0.0
-                    clamped += 1
-                if DRY and hn <= dry_tol:
-                    qn = 0.0
-                h_new[i] = hn
-                q_new[i] = qn
+            if STAGES == 1:
+                bad, not_finite, clamped, outside, excursion = particle_pass(
+                    dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w, g, dry_tol,
+                    depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, 0.0, 1.0)
+                boundary_mass = dt * inflow
+            else:
+                bad, not_finite, clamped, outside, excursion, boundary_mass = runge_kutta_step(
+                    dt, halving > 0, inflow, h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz, nb_ptr, nb_pair,
+                    nb_other, nb_w, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values, edge, g,
+                    dry_tol, depth_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n)
+            if not_finite:
+                status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:
                 break
             dt *= 0.5
@@ -177,7 +270,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
         diag[D_XBAR_OUTSIDE] += outside
         diag[D_XBAR_EXCURSION] = max(diag[D_XBAR_EXCURSION], excursion)
         diag[D_CLAMPED] += clamped
-        diag[D_BOUNDARY_MASS] += dt * inflow
+        diag[D_BOUNDARY_MASS] += boundary_mass
         diag[D_DT_MIN] = min(diag[D_DT_MIN], dt)
         diag[D_DT_MAX] = max(diag[D_DT_MAX], dt)
         diag[D_RESIDUAL] = residual / dt

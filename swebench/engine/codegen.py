@@ -124,8 +124,10 @@ def build(templates: tuple[str, ...], plugins: dict, flags: dict, compiled: bool
         header.append(f"{role} = bind({module_name!r}, {function_name!r}, {path!r}, COMPILED)")
         digest.update(_module_source(func).encode())
     for flag, value in sorted(flags.items()):
-        if not isinstance(value, (bool, int, float)):
-            raise TypeError(f"compile-time flag {flag} must be a number or bool")
+        # A tuple of floats (an integrator's coefficients) is a constant Numba can index.
+        numbers = value if isinstance(value, tuple) else (value,)
+        if not numbers or not all(isinstance(v, (bool, int, float)) for v in numbers):
+            raise TypeError(f"compile-time flag {flag} must be a number, a bool or a tuple of numbers")
         header.append(f"{flag} = {value!r}")
     body = "\n\n".join(_template(name) for name in templates)
     source = "\n".join(header) + "\n\n" + body

@@ -49,6 +49,19 @@ def _flags(scene: Scene, source_entry) -> dict:
     return {"HX_VARIABLES": source_entry.properties["variables"] == "HX", "DRY": bool(scene.dry)}
 
 
+def _integrator_flags(config, registry) -> dict:
+    """The integrator's Shu-Osher coefficients as the loops' compile-time constants."""
+    integrator = registry.get("integrator", config.integrator).obj
+    return {"STAGES": integrator.stages, "ALPHA": integrator.alpha, "BETA": integrator.beta}
+
+
+def _stage_arrays(config, registry, size: int) -> list:
+    """Where a multi-stage step keeps U^n = (h, q): empty for a one-stage integrator (Euler
+    copies nothing)."""
+    stages = registry.get("integrator", config.integrator).obj.stages
+    return [np.zeros(size if stages > 1 else 0) for _ in range(2)]
+
+
 def _depth_scale(h, z, hx: bool) -> float:
     return float(np.max(h + z if hx else h)) or 1.0
 
@@ -87,6 +100,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     kinds, values = boundary_codes(scene)
     flags = _flags(scene, source_entry)
     flags.update(neighbour_layout(nb))
+    flags.update(_integrator_flags(config, registry))
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
@@ -95,6 +109,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
                            flags, compiled=config.compiled)
     m, n_pairs = x.size, pairs.left.size
     scratch = [np.zeros(m) for _ in range(4)] + [np.zeros(n_pairs) for _ in range(4)] + [np.zeros(m), np.zeros(m)]
+    scratch += _stage_arrays(config, registry, m)
     diag = np.zeros(N_DIAG)
     lo, hi = ghosted.real.start, ghosted.real.stop
     head = [h, q, z, lo, hi, pairs.left, pairs.right, s1, sabs, dz, nb.ptr, nb.pair, nb.other, nb.weight,
@@ -129,6 +144,7 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
         plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
         flags = _flags(scene, source_entry)
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
+    flags.update(_integrator_flags(config, registry))
     a, b = scene.domain.interval
     n = config.n
     xr, dx = cell_centres((a, b), n)
@@ -148,6 +164,7 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
 
     module = codegen.build(("_common.py", "_fv_loop.py"), plugins, flags, compiled=config.compiled)
     scratch = [np.zeros(n + 2) for _ in range(4)] + [np.zeros(n + 1) for _ in range(4)] + [np.zeros(n + 2), np.zeros(n + 2)]
+    scratch += _stage_arrays(config, registry, n + 2)
     diag = np.zeros(N_DIAG)
     head = [h, q, z, dx, np.array([0, n + 1], dtype=np.int64), mirror, np.array([0, 1], dtype=np.int64), kinds,
             values, np.array([1, n], dtype=np.int64), scene.g, config.cfl]
