@@ -34,6 +34,8 @@ ENTRY_POINT_GROUP = "swebench.plugins"
 AVERAGE_ROLES = ("pair", "xbar")
 # What a source discretisation is written for: particles (hybrid SPH-FV) or cells (FV).
 SOURCE_DISCRETISATIONS = ("particles", "cells")
+# alpha[k] + beta[k] of an integrator's stage may miss 1 by this much (1/3 + 2/3 in binary).
+COEFFICIENT_SUM_TOL = 1e-14
 # The state the numerical flux sees: W = (H, Hu) with X weights, or U = (h, hu) with X = 1.
 SOURCE_VARIABLES = ("HX", "hq")
 
@@ -222,14 +224,20 @@ class Registry:
 
         Stage k = 1..s is U(k) = alpha[k] U^n + beta[k] (U(k-1) + dt L(U(k-1))), U(0) = U^n,
         and U^{n+1} = U(s): each stage is a combination of U^n and an Euler step of the whole
-        dt. ``order`` is the declared order of accuracy; ``swebench check integrator NAME``
-        checks it, and that the weights are convex (alpha, beta >= 0, alpha + beta = 1).
+        dt. alpha[k] + beta[k] = 1 (to rounding): the loops weigh U^n by 1 - beta[k].
+        ``order`` is the declared order of accuracy; ``swebench check integrator NAME`` checks
+        it, and that the weights are convex (alpha, beta >= 0: an Euler step's positivity and
+        lake at rest carry over to every stage).
         """
         self._attempt("integrator", name)
         obj = Integrator(_coefficients(name, "alpha", alpha), _coefficients(name, "beta", beta))
         if len(obj.alpha) != len(obj.beta):
             raise PluginError(f"integrator {name!r}: alpha has {len(obj.alpha)} stages and beta {len(obj.beta)}; "
                               "give one alpha and one beta per stage")
+        sums = [a + b for a, b in zip(obj.alpha, obj.beta)]
+        if any(abs(total - 1.0) > COEFFICIENT_SUM_TOL for total in sums):
+            raise PluginError(f"integrator {name!r}: alpha[k] + beta[k] must be 1 in every stage (consistency; "
+                              f"the loops use 1 - beta[k] as the weight of U^n), got sums {sums}")
         if not (isinstance(order, int) and not isinstance(order, bool) and order >= 1):
             raise PluginError(f"integrator {name!r}: order must be a positive integer, got {order!r}")
         props = {"stages": obj.stages, "order": order, "alpha": obj.alpha, "beta": obj.beta, **properties}

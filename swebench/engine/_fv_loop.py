@@ -3,8 +3,8 @@
 # HYDROSTATIC_RECONSTRUCTION (compile-time): Audusse et al. (2004) on U = (h, hu) instead of
 # the hydrostatic upwind scheme; the flux is then the only plugin (pair_average and source
 # are unbound and their branches are compiled out).
-# STAGES, ALPHA, BETA (compile-time): the integrator's Shu-Osher coefficients; with one stage
-# the loop is the plain explicit Euler loop.
+# STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
+# step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
 
 D_STEPS = 0
 D_TIME = 1
@@ -59,10 +59,10 @@ def state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, 
 
 
 @njit(cache=True, inline="always")
-def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, alpha, beta):
+def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta):
     """(h_new, q_new) = an Euler step with lam = dt/dx from (h, q) with the face fluxes at
     hand; with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
-    alpha U^n + beta (Euler step) before the depth is checked.
+    (1 - beta) U^n + beta (Euler step) before the depth is checked.
 
     Returns (bad, not_finite, clamped): the cell whose depth is negative or non-finite (-1:
     none), whether it is non-finite, and the depths clamped to 0.
@@ -78,9 +78,11 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
             s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
         hn = h[i] - lam * (FH[i] - FH[i - 1])
         qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
-        if STAGES > 1:
-            hn = alpha * h_n[i] + beta * hn
-            qn = alpha * q_n[i] + beta * qn
+        if STAGES > 1 and beta != 1.0:
+            # (1 - beta) U^n + beta E, written so that no alpha + beta != 1 in floating point
+            # biases the mass, and h stays >= 0 when both depths are.
+            hn = h_n[i] + beta * (hn - h_n[i])
+            qn = q_n[i] + beta * (qn - q_n[i])
         if not (math.isfinite(hn) and math.isfinite(qn)):
             bad = i
             not_finite = True
@@ -119,12 +121,12 @@ def runge_kutta_step(dt, dx, retry, h, q, z, ghost, mirror, side, kinds, values,
         if stage > 0 or retry:
             state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF)
         bad, not_finite, c = cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
-                                       h_new, q_new, h_n, q_n, ALPHA[stage], BETA[stage])
+                                       h_new, q_new, h_n, q_n, BETA[stage])
         clamped += c
         if bad >= 0:
             break
-        # Stage mass = alpha M^n + beta (previous stage's + dt * inflow): when alpha + beta = 1,
-        # what entered by this stage is beta (what entered by the previous one + dt * inflow).
+        # Stage mass = (1 - beta) M^n + beta (previous stage's + dt * inflow): what entered by
+        # this stage is beta (what entered by the previous one + dt * inflow).
         boundary_mass = BETA[stage] * (boundary_mass + dt * (FH[0] - FH[n]))
         if stage < STAGES - 1:
             for i in range(1, n + 1):
@@ -171,7 +173,7 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             if STAGES == 1:
                 lam = dt / dx
                 bad, not_finite, clamped = cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
-                                                     h_new, q_new, h_n, q_n, 0.0, 1.0)
+                                                     h_new, q_new, h_n, q_n, 1.0)
                 boundary_mass = dt * (FH[0] - FH[n])
             else:
                 bad, not_finite, clamped, boundary_mass = runge_kutta_step(

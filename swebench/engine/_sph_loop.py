@@ -1,8 +1,8 @@
 # Template of the hybrid SPH-FV time loop (spec sections 3-4); see codegen.py.
 # Pairs (pl[p], pr[p]) have x[pl] < x[pr]; wl[p] = w_R W'_LR (weight into L) and
 # wr[p] = w_L W'_RL (weight into R), with W'_ij = dW(x_i - x_j)/dx_i.
-# STAGES, ALPHA, BETA (compile-time): the integrator's Shu-Osher coefficients; with one stage
-# the loop is the plain explicit Euler loop.
+# STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
+# step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
 
 # Slots of the diagnostics array read by swebench.engine.simulate.
 D_STEPS = 0
@@ -54,10 +54,10 @@ def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side,
 
 @njit(cache=True, inline="always")
 def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
-                  g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, alpha, beta):
+                  g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta):
     """(h_new, q_new) = an Euler step of length dt from (h, q) with the pair fluxes at hand;
     with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
-    alpha U^n + beta (Euler step) before the depth is checked.
+    (1 - beta) U^n + beta (Euler step) before the depth is checked.
 
     Returns (bad, not_finite, clamped, outside, excursion): the particle whose depth is
     negative or non-finite (-1: none), whether it is non-finite, the depths clamped to 0,
@@ -117,9 +117,11 @@ def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_
         s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
         hn = h[i] - 2.0 * dt * mass
         qn = q[i] - 2.0 * dt * mom + dt * s
-        if STAGES > 1:
-            hn = alpha * h_n[i] + beta * hn
-            qn = alpha * q_n[i] + beta * qn
+        if STAGES > 1 and beta != 1.0:
+            # (1 - beta) U^n + beta E, written so that no alpha + beta != 1 in floating point
+            # biases the mass, and h stays >= 0 when both depths are.
+            hn = h_n[i] + beta * (hn - h_n[i])
+            qn = q_n[i] + beta * (qn - q_n[i])
         if not (math.isfinite(hn) and math.isfinite(qn)):
             bad = i
             not_finite = True
@@ -163,14 +165,14 @@ def runge_kutta_step(dt, retry, inflow, h, q, z, real_lo, real_hi, pl, pr, s1, s
                                      values, edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H)
         bad, not_finite, c, o, e = particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair,
                                                  nb_other, nb_w, g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H,
-                                                 h_new, q_new, h_n, q_n, ALPHA[stage], BETA[stage])
+                                                 h_new, q_new, h_n, q_n, BETA[stage])
         clamped += c
         outside += o
         excursion = max(excursion, e)
         if bad >= 0:
             break
-        # Stage mass = alpha M^n + beta (previous stage's + dt * inflow): when alpha + beta = 1,
-        # what entered by this stage is beta (what entered by the previous one + dt * inflow).
+        # Stage mass = (1 - beta) M^n + beta (previous stage's + dt * inflow): what entered by
+        # this stage is beta (what entered by the previous one + dt * inflow).
         boundary_mass = BETA[stage] * (boundary_mass + dt * inflow)
         if stage < STAGES - 1:
             for i in range(real_lo, real_hi):
@@ -233,7 +235,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             if STAGES == 1:
                 bad, not_finite, clamped, outside, excursion = particle_pass(
                     dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w, g, dry_tol,
-                    depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, 0.0, 1.0)
+                    depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, 1.0)
                 boundary_mass = dt * inflow
             else:
                 bad, not_finite, clamped, outside, excursion, boundary_mass = runge_kutta_step(

@@ -50,9 +50,10 @@ def _flags(scene: Scene, source_entry) -> dict:
 
 
 def _integrator_flags(config, registry) -> dict:
-    """The integrator's Shu-Osher coefficients as the loops' compile-time constants."""
+    """The integrator's Shu-Osher weights as the loops' compile-time constants (the weight
+    of U^n in a stage is 1 - beta, as the registry checks)."""
     integrator = registry.get("integrator", config.integrator).obj
-    return {"STAGES": integrator.stages, "ALPHA": integrator.alpha, "BETA": integrator.beta}
+    return {"STAGES": integrator.stages, "BETA": integrator.beta}
 
 
 def _stage_arrays(config, registry, size: int) -> list:
