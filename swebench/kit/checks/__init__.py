@@ -26,6 +26,7 @@ from swebench.core.registry import KINDS
 from swebench.kit.checks.average import average_battery, pair_average_range
 from swebench.kit.checks.flux import *  # noqa: F401,F403 (the flux checks, for the contract tests)
 from swebench.kit.checks.flux import flux_battery
+from swebench.kit.checks.integrator import integrator_battery
 from swebench.kit.checks.kernel import *  # noqa: F401,F403 (the kernel checks, for the contract tests)
 from swebench.kit.checks.kernel import kernel_battery
 from swebench.kit.checks.report import (FAILED, NOT_DECLARED, PASSED, SKIPPED, Check, Item, Measure, Report,
@@ -35,7 +36,8 @@ from swebench.kit.checks.scheme import scheme_battery
 from swebench.kit.checks.source import source_battery
 
 BATTERIES = {"flux": flux_battery, "kernel": kernel_battery, "average": average_battery,
-             "source": source_battery, "scene": scene_battery, "scheme": scheme_battery}
+             "source": source_battery, "scene": scene_battery, "scheme": scheme_battery,
+             "integrator": integrator_battery}
 
 
 def check(registry, kind: str, name: str, progress: Callable[[int, int, Check, float], None] | None = None) -> Report:
