@@ -48,6 +48,7 @@ def fake_registry() -> Registry:
         scheme = SimpleNamespace(name=name, discretisation=discretisation, defaults=defaults)
         registry._entries["scheme"][name] = Entry("scheme", name, scheme, "test", "test")
     registry._entries["kernel"]["cubic-spline"] = Entry("kernel", "cubic-spline", None, "test", "test")
+    registry.add_integrator("euler", alpha=(0.0,), beta=(1.0,), order=1, reference="test", summary="test")
     return registry
 
 
