@@ -3,6 +3,7 @@ Runge-Kutta schemes of Shu & Osher, compiled into both loops from their coeffici
 What an Euler step keeps under the CFL condition (h >= 0, the lake at rest, mass) every
 SSP stage keeps; the temporal order is measured on a fixed grid against a far smaller dt."""
 
+import sys
 import textwrap
 
 import numpy as np
@@ -79,6 +80,36 @@ def test_an_integrator_plugin_file_is_used_by_the_loops(tmp_path):
         assert np.array_equal(fields["my-heun"].q, fields["ssp-rk2"].q)
         assert np.abs(fields["two-euler-steps"].h - fields["ssp-rk2"].h).max() > 1e-3
     assert not consistency(registry.get("integrator", "two-euler-steps").obj).ok
+
+
+def test_changed_coefficients_change_the_stored_run_key(tmp_path):
+    """A stored run is keyed by its integrator's name, origin and module source, so a run
+    with edited coefficients is computed again, never taken from the store."""
+    from swebench.runner.store import describe, run_key
+
+    plugin = tmp_path / "mine.py"
+
+    def key(beta):
+        for name, module in list(sys.modules.items()):  # import the edited file afresh
+            if getattr(module, "__file__", None) == str(plugin):
+                del sys.modules[name]
+        plugin.write_text(textwrap.dedent(f'''
+            import swebench
+            @swebench.hookimpl
+            def swebench_register(registry):
+                registry.add_integrator("mine", alpha=(0.0, 1 - {beta!r}), beta=(1.0, {beta!r}), order=1,
+                                        reference="none", summary="mine")
+        '''))
+        registry = load_registry([str(plugin)])
+        resolved = RunConfig(scene="flat-periodic", scheme="sph-wb", n=10, integrator="mine").resolve(registry)
+        description = describe(resolved, registry)
+        assert description["plugins"]["integrator"]["origin"] == f"file {plugin}"
+        return run_key(description)
+
+    assert key(0.5) == key(0.5) != key(0.25)
+    builtin = describe(RunConfig(scene="flat-periodic", scheme="sph-wb", n=10).resolve(REG), REG)
+    assert builtin["plugins"]["integrator"]["name"] == "euler"
+    assert builtin["plugins"]["integrator"]["source"] not in ("", "unknown")
 
 
 def test_euler_through_the_kind_is_the_euler_loop():

@@ -15,9 +15,9 @@ from swebench.core.errors import ConfigError
 
 LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
-               "xbar_average": "average", "source": "source"}
-# Plugin keys every scheme takes (not chosen by the scheme's defaults), with their defaults.
-RUN_PLUGIN_KEYS = {"integrator": "integrator"}
+               "xbar_average": "average", "source": "source", "integrator": "integrator"}
+# Plugin keys every scheme takes, with a default of their own instead of the scheme's.
+RUN_PLUGIN_KEYS = ("integrator",)
 # Keys that only make sense on particles.
 PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
 
@@ -119,7 +119,7 @@ class RunConfig:
                 raise ConfigError(f"{where}: {given[0]} is set, but scheme {self.scheme!r} works on cells, "
                                   f"not particles; remove {', '.join(given)} or choose a particle scheme")
         for key in PLUGIN_KEYS:
-            if getattr(self, key) is not None and key not in scheme.defaults:
+            if getattr(self, key) is not None and key not in scheme.defaults and key not in RUN_PLUGIN_KEYS:
                 raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key} "
                                   f"(it takes: {', '.join(sorted(k for k in scheme.defaults if k in PLUGIN_KEYS))})")
         for key, default in scheme.defaults.items():
@@ -134,8 +134,6 @@ class RunConfig:
                 continue
             entry = registry.get(kind, name, f"{where}: {key}")
             _check_role(entry, key, scheme, where)
-        for key, kind in RUN_PLUGIN_KEYS.items():
-            registry.get(kind, getattr(resolved, key), f"{where}: {key}")
         # Without a source plugin the scheme works on (h, hu) (the hydrostatic reconstruction).
         hx_variables = (resolved.source is not None
                         and registry.get("source", resolved.source).properties["variables"] == "HX")

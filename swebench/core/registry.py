@@ -240,6 +240,9 @@ class Registry:
                               f"the loops use 1 - beta[k] as the weight of U^n), got sums {sums}")
         if not (isinstance(order, int) and not isinstance(order, bool) and order >= 1):
             raise PluginError(f"integrator {name!r}: order must be a positive integer, got {order!r}")
+        # A run's stored key digests the source of each plugin's module, found as obj.__module__:
+        # point it at the registering module, so that changed coefficients change the key.
+        object.__setattr__(obj, "__module__", sys._getframe(1).f_globals.get("__name__", ""))
         props = {"stages": obj.stages, "order": order, "alpha": obj.alpha, "beta": obj.beta, **properties}
         return self._add("integrator", name, obj, summary, reference, props, doc)
 
