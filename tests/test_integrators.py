@@ -139,6 +139,17 @@ def test_ssp_integrators_keep_depths_nonnegative(scene, scheme, integrator):
     assert abs(r.metrics["mass_balance"]) < 1e-12
 
 
+@pytest.mark.parametrize("scheme", ("sph-wb", "hydrostatic-upwind"))
+@pytest.mark.parametrize("integrator", SSP)
+def test_a_halved_step_restarts_from_the_start_of_the_step(scheme, integrator):
+    """Above the CFL bound (1.2 on thacker) a stage goes negative; dt is halved and the whole
+    step redone from U^n. Measured: 53-354 halvings, then the run ends with h >= 0 and the
+    mass to 1e-16, as with Euler."""
+    r = run(RunConfig(scene="thacker", scheme=scheme, n=100, cfl=1.2, integrator=integrator), REG)
+    assert r.ok and r.diagnostics["dt_reductions"] > 10
+    assert r.fields.h.min() >= 0.0 and abs(r.metrics["mass_balance"]) < 1e-13
+
+
 @pytest.mark.parametrize("lake", ("lake-immersed", "lake-emerged"))
 @pytest.mark.parametrize("scheme", SCHEMES)
 @pytest.mark.parametrize("integrator", INTEGRATORS)
