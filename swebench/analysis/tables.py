@@ -105,14 +105,6 @@ def _published(case: str, run: dict):
     return PAPER_TABLE.get((case, _table_scheme(run))) or PAPER_TABLE.get((case, run.get("scheme")))
 
 
-def _scheme_name(run) -> str:
-    """The run's scheme, with its order and limiter when second order (a peer scheme's
-    order 1 and 2 rows would otherwise look alike)."""
-    if _value(run, "order") == 2:
-        return f"{run.get('scheme')} order 2 {_text(run.get('limiter'))}".rstrip()
-    return run.get("scheme")
-
-
 def _text(value) -> str:
     """A plugin choice as printed: empty where the scheme has none (a kernel for cells)."""
     return "" if value is None or (isinstance(value, float) and math.isnan(value)) else str(value)

@@ -15,7 +15,9 @@ from swebench.core.errors import ConfigError
 
 LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
-               "xbar_average": "average", "source": "source"}
+               "xbar_average": "average", "source": "source", "integrator": "integrator"}
+# Plugin keys every scheme takes, with a default of their own instead of the scheme's.
+RUN_PLUGIN_KEYS = ("integrator",)
 # Keys that only make sense on particles.
 PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
 # Keys only the schemes that list them in their defaults take (the PyClaw peers).
@@ -38,6 +40,7 @@ class RunConfig:
     pair_average: str | None = None
     xbar_average: str | None = None
     source: str | None = None
+    integrator: str = "euler"
     layout: str | None = None
     jitter: float | None = None
     renormalise: bool | None = None
@@ -118,6 +121,9 @@ class RunConfig:
             value = getattr(self, key)
             if value is not None and not isinstance(value, str):
                 bad(key, "a plugin name (a string)")
+        for key in RUN_PLUGIN_KEYS:
+            if not isinstance(getattr(self, key), str):
+                bad(key, "a plugin name (a string)")
 
     def resolve(self, registry, where: str = "run") -> "RunConfig":
         """This configuration with every default filled in and every name checked."""
@@ -130,7 +136,7 @@ class RunConfig:
                 raise ConfigError(f"{where}: {given[0]} is set, but scheme {self.scheme!r} works on cells, "
                                   f"not particles; remove {', '.join(given)} or choose a particle scheme")
         for key in PLUGIN_KEYS:
-            if getattr(self, key) is not None and key not in scheme.defaults:
+            if getattr(self, key) is not None and key not in scheme.defaults and key not in RUN_PLUGIN_KEYS:
                 raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key} "
                                   f"(it takes: {', '.join(sorted(k for k in scheme.defaults if k in PLUGIN_KEYS)) or 'none'})")
         for key in SCHEME_KEYS:

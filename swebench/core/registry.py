@@ -1,4 +1,5 @@
-"""The plugin registry: what kernels, fluxes, averages, sources, scenes and schemes exist.
+"""The plugin registry: what kernels, fluxes, averages, sources, scenes, schemes and time
+integrators exist.
 
 Every plugin, built-in or third-party, is a module that implements the
 ``swebench_register(registry)`` hook (see :mod:`swebench.hookspecs`) and calls the
@@ -15,6 +16,7 @@ import importlib
 import importlib.metadata
 import importlib.util
 import inspect
+import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,13 +27,15 @@ import pluggy
 from swebench.core import hookspecs
 from swebench.core.errors import PluginError
 
-KINDS = ("kernel", "flux", "average", "source", "scene", "scheme")
+KINDS = ("kernel", "flux", "average", "source", "scene", "scheme", "integrator")
 ENTRY_POINT_GROUP = "swebench.plugins"
 
 # Roles an average plays in the hybrid scheme (spec section 4).
 AVERAGE_ROLES = ("pair", "xbar")
 # What a source discretisation is written for: particles (hybrid SPH-FV) or cells (FV).
 SOURCE_DISCRETISATIONS = ("particles", "cells")
+# alpha[k] + beta[k] of an integrator's stage may miss 1 by this much (1/3 + 2/3 in binary).
+COEFFICIENT_SUM_TOL = 1e-14
 # The state the numerical flux sees: W = (H, Hu) with X weights, or U = (h, hu) with X = 1.
 SOURCE_VARIABLES = ("HX", "hq")
 
@@ -215,6 +219,33 @@ class Registry:
         return self._add("scheme", scheme.name, scheme, summary or scheme.summary, reference,
                          props, scheme.__doc__)
 
+    def add_integrator(self, name, *, alpha, beta, order, reference, summary="", doc="", **properties) -> Entry:
+        """Register an explicit time integrator in Shu-Osher form, as data the loops compile in.
+
+        Stage k = 1..s is U(k) = alpha[k] U^n + beta[k] (U(k-1) + dt L(U(k-1))), U(0) = U^n,
+        and U^{n+1} = U(s): each stage is a combination of U^n and an Euler step of the whole
+        dt. alpha[k] + beta[k] = 1 (to rounding): the loops weigh U^n by 1 - beta[k].
+        ``order`` is the declared order of accuracy; ``swebench check integrator NAME`` checks
+        it, and that the weights are convex (alpha, beta >= 0: an Euler step's positivity and
+        lake at rest carry over to every stage).
+        """
+        self._attempt("integrator", name)
+        obj = Integrator(_coefficients(name, "alpha", alpha), _coefficients(name, "beta", beta))
+        if len(obj.alpha) != len(obj.beta):
+            raise PluginError(f"integrator {name!r}: alpha has {len(obj.alpha)} stages and beta {len(obj.beta)}; "
+                              "give one alpha and one beta per stage")
+        sums = [a + b for a, b in zip(obj.alpha, obj.beta)]
+        if any(abs(total - 1.0) > COEFFICIENT_SUM_TOL for total in sums):
+            raise PluginError(f"integrator {name!r}: alpha[k] + beta[k] must be 1 in every stage (consistency; "
+                              f"the loops use 1 - beta[k] as the weight of U^n), got sums {sums}")
+        if not (isinstance(order, int) and not isinstance(order, bool) and order >= 1):
+            raise PluginError(f"integrator {name!r}: order must be a positive integer, got {order!r}")
+        # A run's stored key digests the source of each plugin's module, found as obj.__module__:
+        # point it at the registering module, so that changed coefficients change the key.
+        object.__setattr__(obj, "__module__", sys._getframe(1).f_globals.get("__name__", ""))
+        props = {"stages": obj.stages, "order": order, "alpha": obj.alpha, "beta": obj.beta, **properties}
+        return self._add("integrator", name, obj, summary, reference, props, doc)
+
     def _attempt(self, kind: str, name) -> None:
         if isinstance(name, str):
             self._attempted.append((kind, name))
@@ -269,6 +300,32 @@ class Registry:
         close = difflib.get_close_matches(str(name), list(table), n=1)
         hint = f" Did you mean {close[0]!r}?" if close else ""
         raise PluginError(f"{at}unknown {kind} {name!r}. Available: {', '.join(sorted(table)) or 'none'}.{hint}")
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """Shu-Osher coefficients of an explicit integrator: stage k combines U^n (weight
+    alpha[k]) and the Euler step from stage k - 1 (weight beta[k])."""
+
+    alpha: tuple[float, ...]
+    beta: tuple[float, ...]
+
+    @property
+    def stages(self) -> int:
+        return len(self.alpha)
+
+
+def _coefficients(name: str, which: str, values) -> tuple[float, ...]:
+    """``values`` as a non-empty tuple of finite floats, or a PluginError saying what is wrong."""
+    try:
+        coefficients = tuple(float(v) for v in values if not isinstance(v, bool))
+        valid = len(coefficients) == len(values) > 0 and all(math.isfinite(v) for v in coefficients)
+    except (TypeError, ValueError):
+        valid = False
+    if not valid:
+        raise PluginError(f"integrator {name!r}: {which} must be a non-empty sequence of finite numbers "
+                          f"(one per stage), got {values!r}")
+    return coefficients
 
 
 @dataclass(frozen=True)
