@@ -14,7 +14,7 @@ SPH_WB = Scheme(
     simulate=simulate_particles,
     defaults={"flux": "hll", "kernel": "cubic-spline", "h_ratio": 1.0, "pair_average": "upwind",
               "xbar_average": "well-balancing", "source": "conservative-sph", "layout": "uniform", "jitter": 0.0,
-              "renormalise": False},
+              "renormalise": False, "operator": "sph"},
 )
 
 HYDROSTATIC_UPWIND = Scheme(

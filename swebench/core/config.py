@@ -15,9 +15,11 @@ from swebench.core.errors import ConfigError
 
 LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
-               "xbar_average": "average", "source": "source"}
+               "xbar_average": "average", "source": "source", "operator": "operator"}
 # Keys that only make sense on particles.
-PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
+PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise", "operator")
+# renormalise = true is the older spelling of this operator (both are kept consistent).
+RENORMALISED = "renormalised"
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,7 @@ class RunConfig:
     layout: str | None = None
     jitter: float | None = None
     renormalise: bool | None = None
+    operator: str | None = None
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000
@@ -116,8 +119,9 @@ class RunConfig:
             if getattr(self, key) is not None and key not in scheme.defaults:
                 raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key} "
                                   f"(it takes: {', '.join(sorted(k for k in scheme.defaults if k in PLUGIN_KEYS))})")
+        values.update(self._operator_alias(where))
         for key, default in scheme.defaults.items():
-            if getattr(self, key) is None:
+            if getattr(self, key) is None and key not in values:
                 values[key] = default
         if self.t_end is None:
             values["t_end"] = scene.t_end
@@ -133,6 +137,22 @@ class RunConfig:
                         and registry.get("source", resolved.source).properties["variables"] == "HX")
         _check_initial_state(scene, resolved.n, hx_variables, where)
         return resolved
+
+
+    def _operator_alias(self, where: str) -> dict:
+        """``renormalise = true`` is ``operator = "renormalised"``: the resolved configuration has
+        both, consistent (renormalise is true exactly when the operator is renormalised)."""
+        if self.renormalise and self.operator not in (None, RENORMALISED):
+            raise ConfigError(f"{where}: renormalise = true is operator = {RENORMALISED!r}, but operator = "
+                              f"{self.operator!r} is set; keep one of them")
+        if self.renormalise is False and self.operator == RENORMALISED:
+            raise ConfigError(f"{where}: operator = {RENORMALISED!r} is renormalise = true, but renormalise = false "
+                              "is set; keep one of them")
+        if self.renormalise:
+            return {"operator": RENORMALISED}
+        if self.operator is not None:
+            return {"renormalise": self.operator == RENORMALISED}
+        return {}
 
 
 def _check_role(entry, key, scheme, where):

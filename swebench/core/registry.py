@@ -1,4 +1,4 @@
-"""The plugin registry: what kernels, fluxes, averages, sources, scenes and schemes exist.
+"""The plugin registry: what kernels, fluxes, averages, sources, scenes, schemes and pair operators exist.
 
 Every plugin, built-in or third-party, is a module that implements the
 ``swebench_register(registry)`` hook (see :mod:`swebench.hookspecs`) and calls the
@@ -25,7 +25,7 @@ import pluggy
 from swebench.core import hookspecs
 from swebench.core.errors import PluginError
 
-KINDS = ("kernel", "flux", "average", "source", "scene", "scheme")
+KINDS = ("kernel", "flux", "average", "source", "scene", "scheme", "operator")
 ENTRY_POINT_GROUP = "swebench.plugins"
 
 # Roles an average plays in the hybrid scheme (spec section 4).
@@ -214,6 +214,28 @@ class Registry:
         props = {"discretisation": scheme.discretisation, "defaults": dict(scheme.defaults), **properties}
         return self._add("scheme", scheme.name, scheme, summary or scheme.summary, reference,
                          props, scheme.__doc__)
+
+    def add_operator(self, name, func, *, reference, conservative, closed, consistent, summary="",
+                     **properties) -> Entry:
+        """Register a pair operator: the coefficients of the hybrid scheme's pair sums.
+
+        ``func(positions, volume, geometry, c_left, c_right, constrained, face) -> (c_left, c_right)``,
+        called once per particle set (NumPy, not compiled). ``positions`` (n, d) and ``volume``
+        (n,) are every particle's, ghosts included; ``geometry`` is the pairs'
+        :class:`~swebench.core.geometry.PairGeometry` (left, right, distance, normal n_LR);
+        ``c_left``/``c_right`` the SPH coefficients w_R grad_L W_LR . n_LR and w_L grad_R W_RL . n_RL
+        of each pair in sums at its left and right particle; ``constrained`` (n,) marks the
+        particles whose sums the scheme uses (the real ones); pairs with equal ``face`` (an
+        index per pair) are one face seen twice (a periodic image) and must get equal coefficients.
+        With c_ij = w_i c (sums at i) n_ij, the declared properties are: ``conservative``,
+        antisymmetric (w_L c_left = w_R c_right); ``closed``, sum_j c_ij = 0; ``consistent``,
+        sum_j c_ij (x_j - x_i)^T = w_i I, at every constrained particle (``swebench check operator``).
+        """
+        self._attempt("operator", name)
+        _check_function("operator", name, func, 7)
+        props = {"conservative": bool(conservative), "closed": bool(closed), "consistent": bool(consistent),
+                 **properties}
+        return self._add("operator", name, func, summary, reference, props, func.__doc__)
 
     def _attempt(self, kind: str, name) -> None:
         if isinstance(name, str):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from swebench.core.errors import ConfigError, SwebenchError
-from swebench.core.geometry import PairGeometry, along_normal, kernel_gradient
+from swebench.core.geometry import PairGeometry, along_normal, coordinates, kernel_gradient, point_label
 from swebench.core.scene import BOUNDARY_KINDS, Scene
 
 
@@ -200,25 +200,89 @@ def renormalised(pairs: Pairs, ghosted: GhostedSet) -> Pairs:
     set; pairs stop being antisymmetric where B varies, so mass and momentum are no longer
     conserved there. The well-balancing X-bar and the source see the same weights as the
     flux sum, so the lake at rest is kept. Ghosts keep their weights (their sums are unused).
+    """
+    constrained = np.zeros(ghosted.x.size, dtype=bool)
+    constrained[ghosted.real] = True
+    c_left, c_right = renormalised_coefficients(ghosted.positions, pairs.geometry, pairs.c_left, pairs.c_right,
+                                                constrained)
+    return Pairs(pairs.geometry, c_left, c_right)
+
+
+def renormalised_coefficients(positions, geometry: PairGeometry, c_left, c_right, constrained):
+    """c_ij / B_i at the ``constrained`` particles, B_i = sum_j c_ij r_ij (the operator ``renormalised``).
+
     With the pair's distance r_ij, w_j (x_j - x_i) W'_ij = c_ij r_ij, so B_i = sum_j c_ij r_ij
     (in d dimensions the matrix sum_j c_ij r_ij n_ij n_ij^T, which turns gradients off the normals).
     """
-    x = ghosted.x
-    moment = pairs.geometry.distance
-    b = np.zeros(x.size)
-    np.add.at(b, pairs.left, pairs.c_left * moment)
-    np.add.at(b, pairs.right, pairs.c_right * moment)
-    real = np.zeros(x.size, dtype=bool)
-    real[ghosted.real] = True
+    moment = geometry.distance
+    b = np.zeros(positions.shape[0])
+    np.add.at(b, geometry.left, c_left * moment)
+    np.add.at(b, geometry.right, c_right * moment)
     # B_i is a positive sum (W'_ij has the sign of x_j - x_i); near 0 only without neighbours.
-    scale = np.abs(pairs.c_left).max() * moment.max() if moment.size else 1.0
-    low = real & (b <= 1e-12 * scale)
+    scale = np.abs(c_left).max() * moment.max() if moment.size else 1.0
+    low = constrained & (b <= 1e-12 * scale)
     if low.any():
         i = int(np.nonzero(low)[0][0])
-        raise ConfigError(f"renormalise: B_i = {b[i]:.3g} at the particle x = {x[i]:.6g} (it has too few "
-                          "neighbours in the kernel support); increase h_ratio")
-    factor = np.where(real, b, 1.0)
-    return Pairs(pairs.geometry, pairs.c_left / factor[pairs.left], pairs.c_right / factor[pairs.right])
+        raise ConfigError(f"renormalise: B_i = {b[i]:.3g} at the particle {point_label(coordinates(positions), i)} "
+                          "(it has too few neighbours in the kernel support); increase h_ratio")
+    factor = np.where(constrained, b, 1.0)
+    return c_left / factor[geometry.left], c_right / factor[geometry.right]
+
+
+def faces(ghosted: GhostedSet, pairs: Pairs, periodic: bool) -> np.ndarray:
+    """The face of each pair: pairs with the same face must keep the same coefficient.
+
+    Across a periodic boundary a real-ghost pair (k's copy, i) is the image of the pair
+    (k, i's copy) at the other end: one face, two entries of the list. At a wall the
+    mirrored pairs are separate faces (they are not the same pair of particles)."""
+    if not periodic:
+        return np.arange(pairs.left.size, dtype=np.int64)
+    identity = np.arange(ghosted.x.size)
+    identity[ghosted.ghost] = ghosted.mirror
+    key = identity[pairs.left] * ghosted.x.size + identity[pairs.right]
+    return np.unique(key, return_inverse=True)[1].astype(np.int64).ravel()
+
+
+def apply_operator(operator, pairs: Pairs, ghosted: GhostedSet, periodic: bool) -> Pairs:
+    """The pairs with the coefficients of a pair operator (see ``Registry.add_operator``).
+
+    Constrained particles are the real ones: with ghost layers one support radius deep their
+    supports are complete; ghosts' own sums are never used."""
+    constrained = np.zeros(ghosted.x.size, dtype=bool)
+    constrained[ghosted.real] = True
+    c_left, c_right = operator(ghosted.positions, ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right,
+                               constrained, faces(ghosted, pairs, periodic))
+    if c_left is pairs.c_left and c_right is pairs.c_right:
+        return pairs
+    c_left, c_right = np.asarray(c_left, dtype=float), np.asarray(c_right, dtype=float)
+    if c_left.shape != pairs.c_left.shape or c_right.shape != pairs.c_right.shape:
+        raise SwebenchError(f"the pair operator returned coefficients of shapes {c_left.shape}, {c_right.shape}; "
+                            f"one per pair ({pairs.c_left.size}) is needed")
+    return Pairs(pairs.geometry, c_left, c_right)
+
+
+def operator_defects(volume, geometry: PairGeometry, c_left, c_right, constrained) -> tuple[float, float]:
+    """(closure, consistency) defects of pair coefficients at the ``constrained`` particles.
+
+    With c_ij = w_i (coefficient of the pair in sums at i) n_ij: closure
+    max_i |sum_j c_ij| / sum_j |c_ij|, consistency max_i |sum_j c_ij (x_j - x_i) / w_i - I|
+    (the matrix sum_j c_ij r_ij n_ij n_ij^T / w_i - I in d dimensions; largest entry)."""
+    d = geometry.dimension
+    n = volume.size
+    total = np.zeros((n, d))
+    size = np.zeros(n)
+    moment = np.zeros((n, d, d))
+    outer = geometry.normal[:, :, None] * geometry.normal[:, None, :]
+    for end, coefficient, sign in ((geometry.left, c_left, 1.0), (geometry.right, c_right, -1.0)):
+        a = volume[end] * coefficient
+        np.add.at(total, end, sign * a[:, None] * geometry.normal)
+        np.add.at(size, end, np.abs(a))
+        np.add.at(moment, end, (a * geometry.distance)[:, None, None] * outer)
+    if not constrained.any():
+        return 0.0, 0.0
+    closure = np.abs(total[constrained]).max(axis=1) / np.where(size[constrained] > 0, size[constrained], 1.0)
+    consistency = np.abs(moment[constrained] / volume[constrained, None, None] - np.eye(d)).max(axis=(1, 2))
+    return float(closure.max()), float(consistency.max())
 
 
 def pair_moments(n_total: int, pairs: Pairs, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

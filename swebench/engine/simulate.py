@@ -21,8 +21,8 @@ from swebench.core.metrics import errors_against_exact
 from swebench.core.result import Fields, RunResult
 from swebench.core.scene import Scene
 from swebench.engine import codegen
-from swebench.engine.particles import (boundary_codes, build_pairs, cell_centres, check_flux_direction, ghost_pairs,
-                                       lattice, neighbours, pair_moments, renormalised, with_ghosts)
+from swebench.engine.particles import (apply_operator, boundary_codes, build_pairs, cell_centres, check_flux_direction,
+                                       ghost_pairs, lattice, neighbours, operator_defects, pair_moments, with_ghosts)
 
 STATUS_REASONS = {
     1: "",
@@ -78,8 +78,11 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
 
     dkernel = _kernel_derivative(kernel, h_len, scene.dimension, config.compiled)
     pairs = build_pairs(ghosted, dkernel, radius)
-    if config.renormalise:
-        pairs = renormalised(pairs, ghosted)
+    # Before the pair moments: the X-bar average and the source then take the operator's
+    # coefficients, as the flux sum does, and the lake at rest stays exact on any particle set.
+    operator = registry.get("operator", _operator_name(config)).obj
+    pairs = apply_operator(operator, pairs, ghosted, periodic=scene.left.kind == "periodic")
+    defects = _particle_quality(pairs, ghosted)
     check_flux_direction(pairs)
     s1, sabs, dz = pair_moments(x.size, pairs, z)
     nb = neighbours(pairs, ghosted.real)
@@ -110,10 +113,27 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     fields = Fields(x[lo:hi].copy(), h[lo:hi].copy(), q[lo:hi].copy(), z[lo:hi].copy(), ghosted.volume[lo:hi].copy())
     cost = _cost(t0, t1, t2, t3, diag, config.n, pairs.left.size / config.n, args)
     result = _result(config, scene, fields, diag, cost, lo, h0, ghosted.volume[lo:hi])
+    result.diagnostics.update(defects)
     if flags["HX_VARIABLES"]:
         result.diagnostics["xbar_outside_range"] = int(diag[5])
         result.diagnostics["xbar_max_excursion"] = float(diag[6])
     return result
+
+
+def _operator_name(config) -> str:
+    """The run's pair operator; a scheme without the key (a third-party one) keeps renormalise."""
+    if config.operator is not None:
+        return config.operator
+    return "renormalised" if config.renormalise else "sph"
+
+
+def _particle_quality(pairs, ghosted) -> dict:
+    """The operator's closure and consistency defects at the real particles (row columns
+    ``diag_closure_defect``, ``diag_consistency_defect``)."""
+    real = np.zeros(ghosted.x.size, dtype=bool)
+    real[ghosted.real] = True
+    closure, consistency = operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right, real)
+    return {"closure_defect": closure, "consistency_defect": consistency}
 
 
 def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False) -> RunResult:

@@ -1,0 +1,147 @@
+"""Built-in pair operators: the coefficients c_ij of the hybrid scheme's pair sums.
+
+Writing the scheme with pair coefficients, w_i dU_i/dt = -sum_j 2 c_ij F_ij with
+c_ij = w_i w_j grad_i W_ij . n_ij n_ij. A pair p = (L, R) has the face c_p = w_L c_left[p];
+antisymmetry (c_RL = -c_LR, w_R c_right = w_L c_left) makes the scheme conservative.
+
+- ``sph``: the talk's raw kernel gradients (conservative; neither closed nor consistent on
+  irregular particles).
+- ``renormalised``: each particle's coefficients divided by B_i = sum_j c_ij r_ij (linearly
+  consistent, not conservative).
+- ``consistent``: the least-norm correction of the SPH faces under closure and linear
+  consistency at every real particle, faces kept positive (conservative, closed, consistent).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+import swebench
+from swebench.core.errors import ConfigError
+from swebench.core.geometry import coordinates, point_label
+from swebench.engine.particles import renormalised_coefficients
+
+#: Smallest corrected face, as a fraction of the SPH face: a face <= 0 would be anti-diffusive.
+FACE_FLOOR = 0.05
+#: Tikhonov shift of the normal equations, relative to their largest diagonal entry; iterative
+#: refinement removes its bias, it only makes redundant constraints (a lattice) harmless.
+SHIFT = 1e-12
+REFINEMENTS = 8
+MAX_CLIPS = 50
+#: Constraint residual (relative to the right-hand side, 1) the correction must reach.
+TOLERANCE = 1e-11
+
+
+def sph_operator(positions, volume, geometry, c_left, c_right, constrained, face):
+    """The raw SPH coefficients w_j grad_i W_ij . n_ij, unchanged (the talk's scheme)."""
+    return c_left, c_right
+
+
+def renormalised_operator(positions, volume, geometry, c_left, c_right, constrained, face):
+    """Each constrained particle's coefficients divided by B_i = sum_j c_ij r_ij (linear functions exact)."""
+    return renormalised_coefficients(positions, geometry, c_left, c_right, constrained)
+
+
+def consistent_operator(positions, volume, geometry, c_left, c_right, constrained, face):
+    """The SPH faces corrected to closure and linear consistency, least-norm and positive.
+
+    Faces c_p = w_L c_left minimise sum ((c_p - c0_p) / c0_p)^2 subject to, at every
+    constrained particle i, sum_j c_ij n_ij = 0 and sum_j c_ij r_ij n_ij n_ij^T = w_i I, and
+    c_p >= FACE_FLOOR c0_p (faces that would fall below are fixed there and the rest solved
+    again). Pairs with a ghost are corrected like the others: ghosts copy real particles, so
+    those faces are part of the real particles' supports; the ghosts' own sums are not
+    constrained (they are never used, and their supports are cut off)."""
+    first = np.unique(face, return_index=True)[1]
+    c0 = volume[geometry.left[first]] * c_left[first]
+    matrix, rhs = _constraints(volume, geometry, face, first.size, constrained)
+    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first)
+    faces = c[face]
+    return faces / volume[geometry.left], faces / volume[geometry.right]
+
+
+def _constraints(volume, geometry, face, n_faces, constrained):
+    """The linear constraints A c = b on the faces: closure (d rows) and consistency
+    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together."""
+    d = geometry.dimension
+    upper = [(k, m) for k in range(d) for m in range(k, d)]
+    per = d + len(upper)
+    row_of = np.full(volume.size, -1, dtype=np.int64)
+    row_of[constrained] = np.arange(int(constrained.sum())) * per
+    rows, cols, vals = [], [], []
+    for end, sign in ((geometry.left, 1.0), (geometry.right, -1.0)):
+        use = row_of[end] >= 0
+        base, f, normal = row_of[end][use], face[use], geometry.normal[use]
+        for k in range(d):  # closure: the normal seen from this end (n_RL = -n_LR)
+            rows.append(base + k), cols.append(f), vals.append(sign * normal[:, k])
+        r_over_w = geometry.distance[use] / volume[end][use]
+        for j, (k, m) in enumerate(upper):  # consistency: r n n^T is the same from both ends
+            rows.append(base + d + j), cols.append(f), vals.append(r_over_w * normal[:, k] * normal[:, m])
+    n_rows = int(constrained.sum()) * per
+    matrix = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(n_rows, n_faces))
+    rhs = np.zeros(n_rows)
+    for j, (k, m) in enumerate(upper):
+        if k == m:
+            rhs[d + j::per] = 1.0
+    return matrix, rhs
+
+
+def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
+    """min ||(c - c0) / c0|| subject to A c = b and c >= FACE_FLOOR c0 (clip and solve again)."""
+    fixed = np.zeros(c0.size, dtype=bool)
+    for _ in range(MAX_CLIPS):
+        c = _least_norm(matrix, rhs, c0, fixed)
+        low = ~fixed & (c < FACE_FLOOR * c0)
+        if not low.any():
+            return c
+        fixed |= low
+    p = int(np.nonzero(low)[0][0])
+    raise ConfigError(f"operator consistent: no correction keeps every face positive (face at "
+                      f"{_where(positions, geometry, first[p])}); increase h_ratio")
+
+
+def _least_norm(matrix, rhs, c0, fixed):
+    """The least-norm solution in y = c / c0 - 1 of the free faces, the fixed ones at the floor.
+
+    Normal equations (M M^T + shift) lambda = r with M = A diag(c0) on the free faces, refined
+    until the residual is round-off: the shift keeps a rank-deficient system (a lattice with
+    nearest neighbours is exactly consistent, with redundant equations) factorisable."""
+    y = np.where(fixed, FACE_FLOOR - 1.0, 0.0)
+    scaled = matrix @ sp.diags(c0)
+    free = scaled[:, np.nonzero(~fixed)[0]]
+    normal = (free @ free.T).tocsc()
+    shift = SHIFT * max(float(normal.diagonal().max()), 1e-300)
+    solve = spla.splu((normal + shift * sp.identity(normal.shape[0], format="csc")).tocsc(),
+                      permc_spec="COLAMD").solve
+    for _ in range(REFINEMENTS):
+        residual = rhs - scaled @ (1.0 + y)
+        if np.abs(residual).max() <= 0.01 * TOLERANCE:
+            break
+        y[~fixed] += free.T @ solve(residual)
+    residual = rhs - scaled @ (1.0 + y)
+    worst = int(np.argmax(np.abs(residual)))
+    if abs(residual[worst]) > TOLERANCE:
+        raise ConfigError(f"operator consistent: the constraints cannot be met (residual {residual[worst]:.2e} in "
+                          f"equation {worst}); the particle set has too few neighbours, increase h_ratio")
+    return c0 * (1.0 + y)
+
+
+def _where(positions, geometry, p) -> str:
+    coords = coordinates(positions)
+    return (f"the pair of {point_label(coords, int(geometry.left[p]))} and "
+            f"{point_label(coords, int(geometry.right[p]))}")
+
+
+@swebench.hookimpl
+def swebench_register(registry):
+    registry.add_operator("sph", sph_operator, conservative=True, closed=False, consistent=False,
+                          reference="the talk; Vila (1999) M3AS 9(2) 161-209")
+    registry.add_operator("renormalised", renormalised_operator, conservative=False, closed=False, consistent=True,
+                          reference="Bonet & Lok (1999) Comput. Methods Appl. Mech. Engrg. 180; Vila (1999)")
+    registry.add_operator("consistent", consistent_operator, conservative=True, closed=True, consistent=True,
+                          positive=True,
+                          reference=("Chiu, Wang, Hu & Jameson (2012) SIAM J. Sci. Comput. 34(6) A2896 (reciprocity "
+                                     "and polynomial consistency by minimal correction); Lanson & Vila (2008) SIAM J. "
+                                     "Numer. Anal. 46"))
