@@ -27,11 +27,14 @@ from swebench.engine.particles import renormalised_coefficients
 FACE_FLOOR = 0.05
 #: Tikhonov shift of the normal equations, relative to their largest diagonal entry; iterative
 #: refinement removes its bias, it only makes redundant constraints (a lattice) harmless.
-SHIFT = 1e-12
-REFINEMENTS = 8
+SHIFT = 1e-14
+#: Faces weigh at least as much as this fraction of the largest one in the least-norm objective.
+WEIGHT_FLOOR = 1e-3
+REFINEMENTS = 60
 MAX_CLIPS = 50
-#: Constraint residual (relative to the right-hand side, 1) the correction must reach.
-TOLERANCE = 1e-11
+#: Constraint residual (the right-hand side is 1) the correction must reach. Nearly redundant
+#: constraints (jittered sets) converge slowly under the shift: 1e-13 on most sets, 1e-10 at worst.
+TOLERANCE = 1e-9
 
 
 def sph_operator(positions, volume, geometry, c_left, c_right, constrained, face):
@@ -89,43 +92,52 @@ def _constraints(volume, geometry, face, n_faces, constrained):
 
 
 def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
-    """min ||(c - c0) / c0|| subject to A c = b and c >= FACE_FLOOR c0 (clip and solve again)."""
+    """min ||(c - c0) / s|| subject to A c = b and c >= FACE_FLOOR c0 (clip and solve again).
+
+    s = max(c0, WEIGHT_FLOOR max c0): a face at the support's edge (c0 -> 0) would otherwise
+    make the system as ill-conditioned as 1/c0^2. If the faces held at the floor leave the
+    constraints unmet (at h = dx on a jittered set the only closed and consistent faces are
+    the nearest neighbours': the others must vanish), they are dropped (c = 0) instead."""
+    scale = np.maximum(c0, WEIGHT_FLOOR * c0.max())
     fixed = np.zeros(c0.size, dtype=bool)
     for _ in range(MAX_CLIPS):
-        c = _least_norm(matrix, rhs, c0, fixed)
+        c, residual = _least_norm(matrix, rhs, c0, scale, fixed, FACE_FLOOR)
+        if residual > TOLERANCE and fixed.any():
+            c, residual = _least_norm(matrix, rhs, c0, scale, fixed, 0.0)
+        if residual > TOLERANCE:
+            raise ConfigError(f"operator consistent: closure and consistency cannot be met with positive faces "
+                              f"(residual {residual:.2e}); the particle set has too few neighbours, increase h_ratio")
         low = ~fixed & (c < FACE_FLOOR * c0)
         if not low.any():
             return c
         fixed |= low
     p = int(np.nonzero(low)[0][0])
-    raise ConfigError(f"operator consistent: no correction keeps every face positive (face at "
-                      f"{_where(positions, geometry, first[p])}); increase h_ratio")
+    raise ConfigError(f"operator consistent: no correction keeps every face positive after {MAX_CLIPS} clips "
+                      f"(face of {_where(positions, geometry, first[p])}); increase h_ratio")
 
 
-def _least_norm(matrix, rhs, c0, fixed):
-    """The least-norm solution in y = c / c0 - 1 of the free faces, the fixed ones at the floor.
+def _least_norm(matrix, rhs, c0, scale, fixed, floor):
+    """The least-norm solution in y = (c - c0) / scale of the free faces, the fixed ones at
+    floor * c0, and the largest constraint residual.
 
-    Normal equations (M M^T + shift) lambda = r with M = A diag(c0) on the free faces, refined
-    until the residual is round-off: the shift keeps a rank-deficient system (a lattice with
-    nearest neighbours is exactly consistent, with redundant equations) factorisable."""
-    y = np.where(fixed, FACE_FLOOR - 1.0, 0.0)
-    scaled = matrix @ sp.diags(c0)
+    Normal equations (M M^T + shift) lambda = r with M = A diag(scale) on the free faces,
+    refined until the residual is round-off: the shift keeps a rank-deficient system (a lattice
+    with nearest neighbours is exactly consistent, with redundant equations) factorisable."""
+    y = np.where(fixed, (floor - 1.0) * c0 / scale, 0.0)
+    base = matrix @ c0
+    scaled = matrix @ sp.diags(scale)
     free = scaled[:, np.nonzero(~fixed)[0]]
     normal = (free @ free.T).tocsc()
     shift = SHIFT * max(float(normal.diagonal().max()), 1e-300)
     solve = spla.splu((normal + shift * sp.identity(normal.shape[0], format="csc")).tocsc(),
                       permc_spec="COLAMD").solve
     for _ in range(REFINEMENTS):
-        residual = rhs - scaled @ (1.0 + y)
+        residual = rhs - base - scaled @ y
         if np.abs(residual).max() <= 0.01 * TOLERANCE:
             break
         y[~fixed] += free.T @ solve(residual)
-    residual = rhs - scaled @ (1.0 + y)
-    worst = int(np.argmax(np.abs(residual)))
-    if abs(residual[worst]) > TOLERANCE:
-        raise ConfigError(f"operator consistent: the constraints cannot be met (residual {residual[worst]:.2e} in "
-                          f"equation {worst}); the particle set has too few neighbours, increase h_ratio")
-    return c0 * (1.0 + y)
+    residual = rhs - base - scaled @ y
+    return c0 + scale * y, float(np.abs(residual).max())
 
 
 def _where(positions, geometry, p) -> str:
