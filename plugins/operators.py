@@ -148,9 +148,10 @@ def _where(positions, geometry, p) -> str:
 
 @swebench.hookimpl
 def swebench_register(registry):
-    registry.add_operator("sph", sph_operator, conservative=True, closed=False, consistent=False,
+    registry.add_operator("sph", sph_operator, conservative=True, closed=False, consistent=False, positive=True,
                           reference="the talk; Vila (1999) M3AS 9(2) 161-209")
     registry.add_operator("renormalised", renormalised_operator, conservative=False, closed=False, consistent=True,
+                          positive=True,
                           reference="Bonet & Lok (1999) Comput. Methods Appl. Mech. Engrg. 180; Vila (1999)")
     registry.add_operator("consistent", consistent_operator, conservative=True, closed=True, consistent=True,
                           positive=True,

@@ -233,14 +233,20 @@ def faces(ghosted: GhostedSet, pairs: Pairs, periodic: bool) -> np.ndarray:
     """The face of each pair: pairs with the same face must keep the same coefficient.
 
     Across a periodic boundary a real-ghost pair (k's copy, i) is the image of the pair
-    (k, i's copy) at the other end: one face, two entries of the list. At a wall the
-    mirrored pairs are separate faces (they are not the same pair of particles)."""
-    if not periodic:
-        return np.arange(pairs.left.size, dtype=np.int64)
+    (k, i's copy) at the other end. At a mirror boundary (wall, inflow, outflow) the pairs
+    (k's mirror, i) and (i's mirror, k) are mirror images of one another: equal faces keep the
+    mass through the wall zero, as the kernel's own coefficients do. Real pairs are their own face."""
     identity = np.arange(ghosted.x.size)
     identity[ghosted.ghost] = ghosted.mirror
-    key = identity[pairs.left] * ghosted.x.size + identity[pairs.right]
-    return np.unique(key, return_inverse=True)[1].astype(np.int64).ravel()
+    a, b = identity[pairs.left], identity[pairs.right]
+    if periodic:
+        key = np.stack((a, b))
+    else:
+        ghost_side = np.full(ghosted.x.size, -1)
+        ghost_side[ghosted.ghost] = ghosted.side
+        side = np.maximum(ghost_side[pairs.left], ghost_side[pairs.right])  # -1: a real pair
+        key = np.stack((np.minimum(a, b), np.maximum(a, b), side))
+    return np.unique(key, axis=1, return_inverse=True)[1].astype(np.int64).ravel()
 
 
 def apply_operator(operator, pairs: Pairs, ghosted: GhostedSet, periodic: bool) -> Pairs:

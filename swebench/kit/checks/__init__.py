@@ -28,6 +28,7 @@ from swebench.kit.checks.flux import *  # noqa: F401,F403 (the flux checks, for 
 from swebench.kit.checks.flux import flux_battery
 from swebench.kit.checks.kernel import *  # noqa: F401,F403 (the kernel checks, for the contract tests)
 from swebench.kit.checks.kernel import kernel_battery
+from swebench.kit.checks.operator import operator_battery
 from swebench.kit.checks.report import (FAILED, NOT_DECLARED, PASSED, SKIPPED, Check, Item, Measure, Report,
                                         _evaluate)
 from swebench.kit.checks.scene import scene_battery
@@ -35,7 +36,8 @@ from swebench.kit.checks.scheme import scheme_battery
 from swebench.kit.checks.source import source_battery
 
 BATTERIES = {"flux": flux_battery, "kernel": kernel_battery, "average": average_battery,
-             "source": source_battery, "scene": scene_battery, "scheme": scheme_battery}
+             "source": source_battery, "scene": scene_battery, "scheme": scheme_battery,
+             "operator": operator_battery}
 
 
 def check(registry, kind: str, name: str, progress: Callable[[int, int, Check, float], None] | None = None) -> Report:
