@@ -133,11 +133,11 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor):
                       permc_spec="COLAMD").solve
     for _ in range(REFINEMENTS):
         residual = rhs - base - scaled @ y
-        if np.abs(residual).max() <= 0.01 * TOLERANCE:
+        if np.abs(residual).max() <= 0.1 * TOLERANCE:
             break
         y[~fixed] += free.T @ solve(residual)
     residual = rhs - base - scaled @ y
-    return c0 + scale * y, float(np.abs(residual).max())
+    return np.where(fixed, floor * c0, c0 + scale * y), float(np.abs(residual).max())
 
 
 def _where(positions, geometry, p) -> str:
