@@ -30,7 +30,8 @@ FACE_FLOOR = 0.05
 SHIFT = 1e-14
 #: Faces weigh at least as much as this fraction of the largest one in the least-norm objective.
 WEIGHT_FLOOR = 1e-3
-REFINEMENTS = 60
+REFINEMENTS = 200
+ROUND_OFF = 1e-15
 MAX_CLIPS = 50
 #: Constraint residual (the right-hand side is 1) the correction must reach. Nearly redundant
 #: constraints (jittered sets) converge slowly under the shift: 1e-13 on most sets, 1e-10 at worst.
@@ -131,10 +132,15 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor):
     shift = SHIFT * max(float(normal.diagonal().max()), 1e-300)
     solve = spla.splu((normal + shift * sp.identity(normal.shape[0], format="csc")).tocsc(),
                       permc_spec="COLAMD").solve
+    # Refine to round-off: the lake at rest needs closure to round-off (a closure defect e
+    # leaves a current of order e g H^2 dt per step), not only to TOLERANCE.
+    best = np.inf
     for _ in range(REFINEMENTS):
         residual = rhs - base - scaled @ y
-        if np.abs(residual).max() <= 0.1 * TOLERANCE:
+        size = float(np.abs(residual).max())
+        if size <= ROUND_OFF or size > 0.99 * best:
             break
+        best = size
         y[~fixed] += free.T @ solve(residual)
     residual = rhs - base - scaled @ y
     return np.where(fixed, floor * c0, c0 + scale * y), float(np.abs(residual).max())
