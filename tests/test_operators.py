@@ -138,14 +138,14 @@ def test_mirror_and_periodic_image_pairs_get_one_face(registry):
         assert result.diagnostics["closure_defect"] < 1e-9, scene.name
     # At a wall the pairs (mirror of k, i) and (mirror of i, k) are one face seen twice.
     from swebench.engine.particles import build_pairs, faces, lattice, with_ghosts
-    from swebench.engine.simulate import _kernel_derivative
+    from swebench.engine.simulate import kernel_derivative
 
     scene = registry.get("scene", "closed-bump").obj
     k = registry.get("kernel", "cubic-spline").obj
     particles = lattice(scene, 60, **JIT30)
     h = 1.5 * particles.spacing
     ghosted = with_ghosts(particles, scene, k.support * h)
-    raw = build_pairs(ghosted, _kernel_derivative(k, h, 1, True), k.support * h)
+    raw = build_pairs(ghosted, kernel_derivative(k, h, 1, True), k.support * h)
     face = faces(ghosted, raw, periodic=False)
     assert face.max() + 1 < face.size  # some pairs share a face
     pairs = apply_operator(consistent, raw, ghosted, periodic=False)

@@ -76,7 +76,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     q = np.zeros_like(x)
     h[ghosted.real], q[ghosted.real] = h0, q0
 
-    dkernel = _kernel_derivative(kernel, h_len, scene.dimension, config.compiled)
+    dkernel = kernel_derivative(kernel, h_len, scene.dimension, config.compiled)
     pairs = build_pairs(ghosted, dkernel, radius)
     # Before the pair moments: the X-bar average and the source then take the operator's
     # coefficients, as the flux sum does, and the lake at rest stays exact on any particle set.
@@ -241,7 +241,7 @@ def _compile(loop, args, diag) -> None:
     diag[:] = 0.0
 
 
-def _kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
+def kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
     """dW/dr of the kernel with smoothing length h_len, vectorised over r (compiled)."""
     c = kernel.normalisation[dim] / h_len ** (dim + 1)
     module = codegen.build(("_kernel.py",), {"dtheta": kernel.dtheta}, {}, compiled=compiled)
@@ -252,6 +252,9 @@ def _kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
         return out
 
     return dkernel
+
+
+_kernel_derivative = kernel_derivative  # the earlier name, still used by tests
 
 
 def _cost(t0, t1, t2, t3, diag, n, pairs_per_particle, loop_args) -> dict:

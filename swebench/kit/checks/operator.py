@@ -10,7 +10,7 @@ from typing import Iterator
 import numpy as np
 
 from swebench.engine.particles import apply_operator, build_pairs, lattice, operator_defects, with_ghosts
-from swebench.engine.simulate import _kernel_derivative
+from swebench.engine.simulate import kernel_derivative
 from swebench.kit.checks.report import JITTERED, LAKES, REFERENCE_SCHEMES, Item, Measure, _at_most
 from swebench.kit.checks.runs import _bind, lake_at_rest, mass_conservation
 
@@ -34,7 +34,7 @@ def operator_pairs(registry, operator, n=N, layout="uniform", jitter=0.0, seed=0
     particles = lattice(scene, n, layout, jitter, seed)
     h = h_ratio * particles.spacing
     ghosted = with_ghosts(particles, scene, k.support * h)
-    raw = build_pairs(ghosted, _kernel_derivative(k, h, scene.dimension, True), k.support * h)
+    raw = build_pairs(ghosted, kernel_derivative(k, h, scene.dimension, True), k.support * h)
     return ghosted, raw, apply_operator(operator, raw, ghosted, periodic=scene.left.kind == "periodic")
 
 
