@@ -48,8 +48,9 @@ JUMP_SCENES = ("goutal-tfs",)
 TIDY_COLUMNS = ("case", "scheme", "combination", "flux", "kernel", "h_ratio", "variable", "norm", "n",
                 "error", "eoc", "status")
 # Plugin choices besides scheme, flux, kernel and h/dx that name a combination when they vary.
-_OFF_VALUES = ("uniform", "0", "0.0", "False")
-_OTHER_KEYS = ("pair_average", "xbar_average", "source", "layout", "jitter", "renormalise", "cfl", "steady_tol")
+_OFF_VALUES = ("uniform", "0", "0.0", "False", "sph")
+_OTHER_KEYS = ("pair_average", "xbar_average", "source", "layout", "jitter", "renormalise", "operator", "cfl",
+               "steady_tol")
 UNITS = {("h", "l1"): "m$^2$", ("h", "l2dx"): "m$^{3/2}$", ("h", "linf"): "m",
          ("q", "l1"): "m$^3$/s", ("q", "l2dx"): "m$^{5/2}$/s", ("q", "linf"): "m$^2$/s"}
 NORM_LABELS = {"l1": "L^1", "l2dx": "L^2", "linf": "L^\\infty"}
