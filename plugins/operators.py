@@ -31,7 +31,7 @@ SHIFT = 1e-14
 #: Faces weigh at least as much as this fraction of the largest one in the least-norm objective.
 WEIGHT_FLOOR = 1e-3
 REFINEMENTS = 200
-ROUND_OFF = 1e-15
+ROUND_OFF = 5e-14
 MAX_CLIPS = 50
 #: Constraint residual (the right-hand side is 1) the correction must reach. Nearly redundant
 #: constraints (jittered sets) converge slowly under the shift: 1e-13 on most sets, 1e-10 at worst.
@@ -138,7 +138,7 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor):
     for _ in range(REFINEMENTS):
         residual = rhs - base - scaled @ y
         size = float(np.abs(residual).max())
-        if size <= ROUND_OFF or size > 0.99 * best:
+        if size <= ROUND_OFF or size > 0.9 * best:
             break
         best = size
         y[~fixed] += free.T @ solve(residual)
