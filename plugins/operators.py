@@ -30,8 +30,11 @@ FACE_FLOOR = 0.05
 SHIFT = 1e-14
 #: Faces weigh at least as much as this fraction of the largest one in the least-norm objective.
 WEIGHT_FLOOR = 1e-3
+#: Refinement stops at ROUND_OFF (the constraints' right-hand side is 1), when the residual
+#: stops falling by 10 % per step, or after REFINEMENTS steps.
 REFINEMENTS = 200
 ROUND_OFF = 5e-14
+#: Rounds of clipping faces below the floor and solving again (measured: 1 or 2).
 MAX_CLIPS = 50
 #: Constraint residual (the right-hand side is 1) the correction must reach. Nearly redundant
 #: constraints (jittered sets) converge slowly under the shift: 1e-13 on most sets, 1e-10 at worst.
@@ -51,7 +54,8 @@ def renormalised_operator(positions, volume, geometry, c_left, c_right, constrai
 def consistent_operator(positions, volume, geometry, c_left, c_right, constrained, face):
     """The SPH faces corrected to closure and linear consistency, least-norm and positive.
 
-    Faces c_p = w_L c_left minimise sum ((c_p - c0_p) / c0_p)^2 subject to, at every
+    Faces c_p = w_L c_left minimise sum ((c_p - c0_p) / s_p)^2, s_p = max(c0_p, WEIGHT_FLOOR
+    max c0) (relative changes, but faces at the support's edge are free), subject to, at every
     constrained particle i, sum_j c_ij n_ij = 0 and sum_j c_ij r_ij n_ij n_ij^T = w_i I, and
     c_p >= FACE_FLOOR c0_p (faces that would fall below are fixed there and the rest solved
     again). Pairs with a ghost are corrected like the others: ghosts copy real particles, so

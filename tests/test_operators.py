@@ -154,6 +154,14 @@ def test_mirror_and_periodic_image_pairs_get_one_face(registry):
         assert np.ptp(value[face == f]) <= 1e-15 * value[face == f].max()
 
 
+def test_constraints_that_cannot_be_met_are_one_clear_error(registry, monkeypatch):
+    from swebench.plugins import operators
+
+    monkeypatch.setattr(operators, "TOLERANCE", -1.0)  # no residual is small enough
+    with pytest.raises(ConfigError, match="operator consistent: closure and consistency cannot be met .*increase h_ratio"):
+        run(RunConfig(scene="dam-break", scheme="sph-wb", n=50, h_ratio=1.5, operator="consistent"), registry)
+
+
 # -- well-balanced on any cloud, conservation ---------------------------------------------------
 
 @pytest.mark.parametrize("scene", ["lake-immersed", "lake-wavy"])
