@@ -114,7 +114,7 @@ def _ghosted_pairs(registry, layout="jittered", h_ratio=1.5):
     particles = lattice(scene, 50, layout, 0.2, 1)
     h = h_ratio * particles.spacing
     ghosted = with_ghosts(particles, scene, kernel.support * h)
-    dkernel = simulate._kernel_derivative(kernel, h, scene.dimension, True)
+    dkernel = simulate.kernel_derivative(kernel, h, scene.dimension, True)
     return particles, ghosted, build_pairs(ghosted, dkernel, kernel.support * h), dkernel
 
 

@@ -20,7 +20,7 @@ def _dam_break_pairs(registry, kernel, h_ratio, layout, jitter):
     particles = lattice(scene, 100, layout, jitter, 1)
     h = h_ratio * particles.spacing
     ghosted = with_ghosts(particles, scene, k.support * h)
-    return ghosted, build_pairs(ghosted, simulate._kernel_derivative(k, h, 1, True), k.support * h)
+    return ghosted, build_pairs(ghosted, simulate.kernel_derivative(k, h, 1, True), k.support * h)
 
 
 def _b(ghosted, pairs):

@@ -32,8 +32,11 @@ def cmd_plugins(args) -> int:
         print(_fitted(("kind", "name", "summary"), rows) if rows else "no plugins registered")
     if registry.broken:
         print(f"\nbroken plugins ({len(registry.broken)}):")
-        print(columns(("name", "origin", "error"), registry.broken) if args.long
-              else _fitted(("name", "error"), [(name, error) for name, _, error in registry.broken]))
+        if args.long:
+            print(columns(("name", "origin", "error"), registry.broken))
+        else:  # the error and the origin (package, entry point) say what to fix: whole, on their own lines
+            for name, origin, error in registry.broken:
+                print(f"{name}\n    error: {error}\n    from {origin}")
     return 0
 
 

@@ -15,14 +15,17 @@ from swebench.core.errors import ConfigError
 
 LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
-               "xbar_average": "average", "source": "source", "integrator": "integrator"}
+               "xbar_average": "average", "source": "source", "integrator": "integrator",
+               "operator": "operator"}
 # Plugin keys every scheme takes, with a default of their own instead of the scheme's.
 RUN_PLUGIN_KEYS = ("integrator",)
 # Keys that only make sense on particles.
-PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise")
+PARTICLE_KEYS = ("kernel", "h_ratio", "xbar_average", "layout", "jitter", "renormalise", "operator")
 # Keys only the schemes that list them in their defaults take (the PyClaw peers).
 SCHEME_KEYS = ("order", "limiter")
 LIMITERS = ("minmod", "superbee", "vanleer", "mc")
+# renormalise = true is the older spelling of this operator (both are kept consistent).
+RENORMALISED = "renormalised"
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,7 @@ class RunConfig:
     renormalise: bool | None = None
     order: int | None = None
     limiter: str | None = None
+    operator: str | None = None
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000
@@ -142,8 +146,9 @@ class RunConfig:
         for key in SCHEME_KEYS:
             if getattr(self, key) is not None and key not in scheme.defaults:
                 raise ConfigError(f"{where}: {key} is set, but scheme {self.scheme!r} takes no {key}; remove it")
+        values.update(self._operator_alias(where))
         for key, default in scheme.defaults.items():
-            if getattr(self, key) is None:
+            if getattr(self, key) is None and key not in values:
                 values[key] = default
         if values.get("order", self.order) == 1 and "limiter" in scheme.defaults:
             if self.limiter is not None:
@@ -164,6 +169,22 @@ class RunConfig:
                         and registry.get("source", resolved.source).properties["variables"] == "HX")
         _check_initial_state(scene, resolved.n, hx_variables, where, resolved.datum)
         return resolved
+
+
+    def _operator_alias(self, where: str) -> dict:
+        """``renormalise = true`` is ``operator = "renormalised"``: the resolved configuration has
+        both, consistent (renormalise is true exactly when the operator is renormalised)."""
+        if self.renormalise and self.operator not in (None, RENORMALISED):
+            raise ConfigError(f"{where}: renormalise = true is operator = {RENORMALISED!r}, but operator = "
+                              f"{self.operator!r} is set; keep one of them")
+        if self.renormalise is False and self.operator == RENORMALISED:
+            raise ConfigError(f"{where}: operator = {RENORMALISED!r} is renormalise = true, but renormalise = false "
+                              "is set; keep one of them")
+        if self.renormalise:
+            return {"operator": RENORMALISED}
+        if self.operator is not None:
+            return {"renormalise": self.operator == RENORMALISED}
+        return {}
 
 
 def _check_role(entry, key, scheme, where):
