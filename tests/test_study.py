@@ -186,12 +186,12 @@ def test_a_kernel_on_a_cells_scheme_is_a_config_error(tmp_path):
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
-def test_a_failing_run_becomes_a_failed_row_and_the_rest_is_kept(tmp_path, jobs):
+def test_a_raising_run_becomes_an_error_row_and_the_rest_is_kept(tmp_path, jobs):
     study = load_study(write(tmp_path, PAPER_STUDY))
     df = run_study(study, fake_registry(), run_fn=fake_run, jobs=jobs)
     assert len(df) == 6
     assert list(df["scene"]) == list(SCENES) * 2  # row order = run order
-    failed = df[df["status"] == "failed"]
+    failed = df[df["status"] == "error"]
     assert list(failed["scene"]) == ["goutal-sf", "goutal-sf"]
     assert set(failed["reason"]) == {"error: RuntimeError: boom"}
     assert (df.loc[df["status"] == "ok", "l2_q"] == 10.0 / 200).all()
@@ -238,7 +238,7 @@ def test_paper_table_orders_cases_and_schemes_and_measures_deviations(tmp_path):
     first = table.iloc[0]
     assert first["paper_l2"] == 5.98e-2 and first["paper_linf"] == 1.87e-2
     assert first["dev_l2"] == pytest.approx((0.05 - 5.98e-2) / 5.98e-2)
-    assert math.isnan(table.iloc[-1]["l2"]) and table.iloc[-1]["status"] == "failed"
+    assert math.isnan(table.iloc[-1]["l2"]) and table.iloc[-1]["status"] == "error"  # fake_run raised
 
 
 def test_paper_values_are_those_of_section_10():

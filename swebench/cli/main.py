@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
+import threading
 
 from swebench.core.errors import PluginError, SwebenchError
 from swebench.core.registry import KINDS
@@ -77,8 +79,26 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--plugin", action="append", default=[], metavar="P",
                        help="plugin file (x.py) or module to load; repeatable")
         configure(p)
+        if name in STUDY_COMMANDS:
+            p.add_argument("--strict", action="store_true",
+                           help="also exit 1 when a run failed numerically (blow-up, negative depth, step budget); "
+                                "runs that raised errors always make the command exit 1")
         p.set_defaults(func=func)
     return parser
+
+
+# Commands that run studies: a run that raised an error makes them exit 1 (after writing
+# what they have), and --strict does the same for numerical failures.
+STUDY_COMMANDS = ("run", "table", "speed", "converge", "stability")
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that the command unwinds like Ctrl-C: worker
+    processes are stopped and finished runs are already stored."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
 
 
 def main(argv=None) -> int:
@@ -86,14 +106,43 @@ def main(argv=None) -> int:
     # Status lines of long runs (swebench.run) go to stderr unless -q.
     logging.basicConfig(level=logging.WARNING if getattr(args, "quiet", False) else logging.INFO,
                         format="swebench: %(message)s", stream=sys.stderr)
+    from swebench.runner.execute import OUTCOME
+
+    OUTCOME.__init__()  # the tally of this command's runs only
+    previous = _handle_sigterm(_on_sigterm)
     try:
-        return args.func(args)
+        code = args.func(args)
     except SwebenchError as exc:
         print(f"swebench: error: {_with_broken_note(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("swebench: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("swebench: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    finally:
+        _handle_sigterm(previous)
+    return _exit_code(code, OUTCOME, getattr(args, "strict", False))
+
+
+def _handle_sigterm(handler):
+    """Install ``handler`` for SIGTERM (only the main thread may); return the previous one."""
+    if threading.current_thread() is not threading.main_thread() or handler is None:
+        return None
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _exit_code(code: int, outcome, strict: bool) -> int:
+    """1 with a one-line summary on stderr when runs raised errors (or, with --strict,
+    failed numerically); otherwise the command's own code."""
+    if outcome.errors:
+        print(f"swebench: {outcome.errors} of {outcome.runs} runs raised errors (not results, not stored): "
+              f"see the `{outcome.column}` column", file=sys.stderr)
+    if strict and outcome.failed:
+        print(f"swebench: {outcome.failed} of {outcome.runs} runs failed numerically (--strict): "
+              f"see the `{outcome.column}` column", file=sys.stderr)
+    return 1 if code == 0 and (outcome.errors or (strict and outcome.failed)) else code
 
 
 def _with_broken_note(exc: SwebenchError) -> str:

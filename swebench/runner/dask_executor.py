@@ -6,8 +6,12 @@ same plugins must be installed, or the same files reachable, on every worker.
 
 from __future__ import annotations
 
+import logging
+
 from swebench.core.errors import ConfigError, SwebenchError
-from swebench.runner.worker import failed_row, run_one
+from swebench.runner.worker import error_row, run_one
+
+CONNECT_TIMEOUT = 5.0  # seconds: an unreachable scheduler is reported after this long
 
 _registries: dict[tuple[str, ...], object] = {}
 
@@ -19,24 +23,35 @@ def _worker_run(specs: tuple[str, ...], run_fn, config, resolved, where) -> dict
         from swebench.core.registry import load_registry
 
         registry = _registries[specs] = load_registry(plugins=list(specs))
-    try:
-        return run_one(run_fn, config, resolved, where, registry)
-    except SwebenchError as exc:
-        return failed_row(resolved, exc)
+    # A SwebenchError (a bad plugin, say) reaches the client, which stops the study with it.
+    return run_one(run_fn, config, resolved, where, registry)
 
 
-def run_on_dask(todo, run_fn, jobs: int, specs, scheduler: str | None, finish) -> None:
-    """Submit every run, hand each row to ``finish`` as it completes."""
+def connect(scheduler: str | None, jobs: int, quiet: bool = False):
+    """A client of the cluster at ``scheduler`` (or of a new local cluster of ``jobs``
+    workers), and that cluster; one SwebenchError, within a few seconds, when it cannot be
+    reached."""
     try:
-        from distributed import Client, LocalCluster, as_completed
+        from distributed import Client, LocalCluster
     except ImportError as exc:
         raise ConfigError('the dask executor needs Dask: pip install "shallowbench[dask]"') from exc
-    cluster = None
+    if quiet:
+        _silence_distributed()
     if scheduler:
-        client = Client(scheduler)
-    else:
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
+        return _connect(Client, scheduler), None
+    # No dashboard: it would take a port (8787) and print a warning when it is taken.
+    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR if quiet else logging.WARNING)
+    return Client(cluster), cluster
+
+
+def run_on_dask(session, todo, run_fn, specs, finish) -> None:
+    """Submit every run to ``session`` (from :func:`connect`; closed at the end), hand each
+    row to ``finish`` as it completes. A run whose worker is lost gets an error row; a lost
+    scheduler stops the study with one SwebenchError."""
+    from distributed import as_completed
+
+    client, cluster = session
     try:
         futures = {client.submit(_worker_run, tuple(specs), run_fn, config, full, where, pure=False): (i, full)
                    for i, config, full, where in todo}
@@ -44,10 +59,49 @@ def run_on_dask(todo, run_fn, jobs: int, specs, scheduler: str | None, finish) -
             i, full = futures[future]
             try:
                 row = future.result()
+            except SwebenchError:
+                raise
             except Exception as exc:  # a lost worker, for instance
-                row = failed_row(full, exc)
+                _check_scheduler(client)
+                row = error_row(full, exc)
             finish(i, row)
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        _close(client, cluster)
+
+
+def _connect(Client, scheduler: str):
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, ValueError, TypeError) as exc:
+        raise SwebenchError(f"cannot connect to the Dask scheduler {scheduler!r} "
+                            f"(within {CONNECT_TIMEOUT:g} s): {_first_line(exc)}; "
+                            "expected an address such as tcp://host:8786") from None
+
+
+def _check_scheduler(client) -> None:
+    """A run that failed because the scheduler went away: the whole study is lost, say so once."""
+    if client.status not in ("running", "connecting", "newly-created"):
+        raise SwebenchError(f"lost the connection to the Dask scheduler {client.scheduler.address!r} "
+                            f"(client {client.status}); the runs finished so far are stored")
+
+
+def _close(client, cluster) -> None:
+    # Closing a client whose scheduler is gone raises or waits; neither must hide the study's fate.
+    try:
+        client.close(timeout=CONNECT_TIMEOUT)
+    except Exception:
+        pass
+    if cluster is not None:
+        cluster.close()
+
+
+def _silence_distributed() -> None:
+    """-q: distributed's own log lines (set up when it is imported) go too."""
+    for name in ("distributed", "distributed.client", "distributed.scheduler", "distributed.worker",
+                 "distributed.nanny", "distributed.core", "distributed.comm"):
+        logging.getLogger(name).setLevel(logging.ERROR)
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip() or type(exc).__name__
+    return text.splitlines()[0]

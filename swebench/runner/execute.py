@@ -3,9 +3,13 @@ executor (local processes, this process, or Dask), store each row as it finishes
 
 from __future__ import annotations
 
+import multiprocessing
 import pickle
 import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -14,7 +18,7 @@ import pandas as pd
 from swebench.core.errors import ConfigError, SwebenchError
 from swebench.runner.store import ResultStore, describe, run_key
 from swebench.runner.study import Study
-from swebench.runner.worker import failed_row, init_worker, run_in_worker, run_one
+from swebench.runner.worker import ERROR, error_row, init_worker, is_error, run_in_worker, run_one
 
 # -- running -------------------------------------------------------------------------------
 
@@ -28,10 +32,14 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
     """Run every configuration of ``study``; one row per run, in run order.
 
     Every configuration is resolved against ``registry`` before the first run, so a bad
-    name fails at once. A run that raises (other than a :class:`SwebenchError`) becomes a
-    failed row and the study goes on. With ``jobs > 1`` the runs go to worker processes,
-    which rebuild the registry from ``plugins`` (default: the study's plugin list), since
-    plugin modules loaded from files cannot be sent to another process.
+    name fails at once. A numerical failure is a result (status ``"failed"``); a run that
+    raises (other than a :class:`SwebenchError`) or whose worker dies gets a row with status
+    ``"error"``, which is not stored, and the study goes on. The rows are added to
+    :data:`OUTCOME`, from which the command line sets its exit code.
+
+    With ``jobs > 1`` the runs go to worker processes, which rebuild the registry from
+    ``plugins`` (default: the study's plugin list), since plugin modules loaded from files
+    cannot be sent to another process.
 
     With a ``store``, a run whose result is stored is not run again (unless ``force``),
     and every finished run is stored as soon as it ends: an interrupted study loses only
@@ -45,6 +53,9 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         raise ConfigError(f"jobs = {jobs!r}: the number of parallel jobs must be a positive integer")
     if executor not in EXECUTORS:
         raise ConfigError(f"executor {executor!r} is unknown; allowed: {', '.join(EXECUTORS)}")
+    if scheduler and executor != "dask":
+        raise ConfigError(f"a scheduler ({scheduler!r}) is used only by the dask executor, not by "
+                          f"{executor!r}: add --executor dask, or leave out --scheduler")
     wheres = study.where or [str(study.path)] * len(study.runs)
     resolved = [config.resolve(registry, where) for config, where in zip(study.runs, wheres)]
     descriptions = [describe(full, registry) for full in resolved] if store is not None else []
@@ -54,6 +65,11 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         for i, key in enumerate(keys):
             rows[i] = store.load(key)
     todo = [(i, study.runs[i], resolved[i], wheres[i]) for i in range(len(resolved)) if rows[i] is None]
+    session = None
+    if executor == "dask" and todo:
+        from swebench.runner import dask_executor
+
+        session = dask_executor.connect(scheduler, jobs, quiet=not progress)  # before the bar: errors stay one line
     bar = _progress(progress, len(resolved), len(resolved) - len(todo))
 
     def finish(i: int, row: dict) -> None:
@@ -61,17 +77,15 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         row["label"] = resolved[i].label
         fields = row.pop("_fields", None)
         rows[i] = row
-        if store is not None and not str(row.get("reason", "")).startswith("error:"):
+        if store is not None and not is_error(row):  # an error is no result: never stored
             row["run_key"] = keys[i]
             store.save(keys[i], descriptions[i], row, fields)
         bar.update(row)
 
     specs = list(study.plugins if plugins is None else plugins)
     try:
-        if executor == "dask" and todo:
-            from swebench.runner.dask_executor import run_on_dask
-
-            run_on_dask(todo, run_fn, jobs, specs, scheduler, finish)
+        if session is not None:
+            dask_executor.run_on_dask(session, todo, run_fn, specs, finish)
         elif executor == "serial" or jobs == 1 or len(todo) <= 1:
             for i, config, full, where in todo:
                 finish(i, run_one(run_fn, config, full, where, registry))
@@ -83,35 +97,96 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         if row is not None and store is not None:
             row.setdefault("run_key", keys[i])
             row["label"] = resolved[i].label
-    return pd.DataFrame([row for row in rows if row is not None])
+    df = pd.DataFrame([row for row in rows if row is not None])
+    OUTCOME.add_rows(df)
+    return df
 
 
 def _run_parallel(todo, run_fn, jobs, specs, finish) -> None:
+    """Run ``todo`` on local worker processes. A worker that dies (killed, out of memory)
+    costs only the runs it had started: the pool is rebuilt for the others, and each lost
+    run is retried once, alone in its own worker, so that a second loss is surely its own
+    and gives it an error row."""
     if run_fn is not None:
         try:
             pickle.dumps(run_fn)
         except Exception:
             raise ConfigError("run_fn must be a module-level function to run with jobs > 1") from None
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=init_worker, initargs=(specs,))
-    try:
-        futures = {pool.submit(run_in_worker, run_fn, config, full, where): (i, full)
-                   for i, config, full, where in todo}
+    queue, lost = list(todo), []
+    while queue:
+        started, queue = _run_pool(queue, min(jobs, len(queue)), run_fn, specs, finish)
+        lost += started
+    while lost:
+        started, lost = _run_pool(lost, 1, run_fn, specs, finish)
+        for i, _, full, _ in started:
+            finish(i, error_row(full, LOST_WORKER))
+
+
+LOST_WORKER = "its worker process died twice (killed by a signal, or out of memory)"
+
+
+def _run_pool(runs, workers, run_fn, specs, finish):
+    """Run ``runs`` on a pool of ``workers`` processes until done or the pool breaks.
+
+    Returns the runs a broken pool did not finish: (those that had started, the others)."""
+    started = multiprocessing.Array("b", 1 + max(i for i, *_ in runs), lock=False)
+    unfinished = []
+    with worker_pool(workers, init_worker, (specs, started)) as pool:
+        futures = {pool.submit(run_in_worker, run_fn, config, full, where, i): (i, config, full, where)
+                   for i, config, full, where in runs}
         pending = set(futures)
         while pending:
             done, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
             for future in done:
-                i, full = futures[future]
+                run = futures[future]
+                if isinstance(future.exception(), BrokenProcessPool):
+                    unfinished.append(run)  # a worker died: every unfinished run gets this
+                    continue
                 try:
                     row = future.result()
                 except SwebenchError:
                     raise
-                except Exception as exc:  # a crashed worker process, for instance
-                    row = failed_row(full, exc)
-                finish(i, row)
+                except Exception as exc:  # the run could not be sent or returned, for instance
+                    row = error_row(run[2], exc)
+                finish(run[0], row)
+    return [r for r in unfinished if started[r[0]]], [r for r in unfinished if not started[r[0]]]
+
+
+@contextmanager
+def worker_pool(workers: int, initializer, initargs):
+    """A process pool whose workers are stopped at once when the block raises (an error, Ctrl-C,
+    SIGTERM): otherwise they would run on, orphaned, after the parent has gone."""
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=initializer, initargs=initargs)
+    try:
+        yield pool
     except BaseException:
         _stop(pool)
         raise
     pool.shutdown()
+
+
+# -- the outcome of the studies of a command -----------------------------------------------
+
+@dataclass
+class Outcome:
+    """What the studies run in this process produced, for the command line's exit code:
+    run_study returns its rows, the CLI reads this tally."""
+
+    runs: int = 0
+    failed: int = 0  # numerical failures: results
+    errors: int = 0  # runs that raised or lost their worker: no result
+    column: str = "reason"  # where a row says why
+
+    def add(self, runs: int, failed: int = 0, errors: int = 0, column: str = "reason") -> None:
+        self.runs, self.failed, self.errors = self.runs + runs, self.failed + failed, self.errors + errors
+        self.column = column
+
+    def add_rows(self, df: pd.DataFrame) -> None:
+        status = df["status"] if "status" in df else pd.Series(dtype=object)
+        self.add(len(df), int((status == "failed").sum()), int((status == ERROR).sum()))
+
+
+OUTCOME = Outcome()
 
 
 class _Progress:
@@ -149,10 +224,13 @@ def _progress(enabled: bool, total: int, done: int):
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Stop at once: otherwise an interrupted study waits for the running runs to end."""
     # The executor has no public way to do this before Python 3.14 (terminate_workers);
-    # shutdown() forgets the processes, so terminate them first.
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
+    # shutdown() forgets the processes, so terminate them first, and wait for them to go.
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
         process.terminate()
     pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.join(timeout=5)
 
 
 # -- output --------------------------------------------------------------------------------

@@ -1,13 +1,22 @@
 """What a worker does with one run: build the registry once, run, turn a crash into a row.
 
 Shared by every executor (local processes, the serial loop, Dask workers).
+
+A row's ``status`` says what it is: ``"ok"``; ``"failed"``, a numerical failure the engine
+reported (blow-up, negative depth, step budget), which is a result and is stored; or
+``"error"``, a run that raised or lost its worker, which is not a result: it is reported but
+never stored, and the command exits non-zero.
 """
 
 from __future__ import annotations
 
+import signal
+
 from swebench.core.config import RunConfig
 from swebench.core.errors import SwebenchError
 from swebench.core.result import RunResult
+
+ERROR = "error"
 
 
 def run_one(run_fn, config: RunConfig, resolved: RunConfig, where: str, registry) -> dict:
@@ -18,21 +27,33 @@ def run_one(run_fn, config: RunConfig, resolved: RunConfig, where: str, registry
     except SwebenchError as exc:
         raise type(exc)(f"{where}: {exc}") from exc
     except Exception as exc:
-        return failed_row(resolved, exc)
+        return error_row(resolved, exc)
 
 
-def failed_row(resolved: RunConfig, exc: BaseException) -> dict:
-    reason = f"error: {type(exc).__name__}: {exc}"
-    return RunResult(config=resolved.as_dict(), status="failed", reason=reason).record()
+def error_row(resolved: RunConfig, exc: BaseException | str) -> dict:
+    """The row of a run that did not produce a result (status ``"error"``)."""
+    what = exc if isinstance(exc, str) else f"{type(exc).__name__}: {exc}"
+    return RunResult(config=resolved.as_dict(), status=ERROR, reason=f"error: {what}").record()
+
+
+def is_error(row: dict) -> bool:
+    return row.get("status") == ERROR
 
 
 _registry = None
 _load_error: SwebenchError | None = None
+_started = None
 
 
-def init_worker(plugins: list[str]) -> None:
+def init_worker(plugins: list[str], started=None) -> None:
+    """Set up a worker process: its registry, and the shared flags that tell the parent which
+    runs had started when a worker died (``started[i] = 1`` as run i begins)."""
     # An initializer that raises breaks the whole pool; keep the error for the first run.
-    global _registry, _load_error
+    global _registry, _load_error, _started
+    # A forked worker inherits the parent's SIGTERM handler, which unwinds instead of dying:
+    # the parent's terminate() must end a worker.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _started = started
     from swebench.core.registry import load_registry
 
     try:
@@ -41,7 +62,9 @@ def init_worker(plugins: list[str]) -> None:
         _load_error = exc
 
 
-def run_in_worker(run_fn, config, resolved, where) -> dict:
+def run_in_worker(run_fn, config, resolved, where, index: int | None = None) -> dict:
+    if _started is not None and index is not None:
+        _started[index] = 1  # shared memory: visible to the parent even if this process is killed
     if _load_error is not None:
         raise _load_error
     return run_one(run_fn, config, resolved, where, _registry)
