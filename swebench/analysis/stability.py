@@ -59,7 +59,6 @@ import math
 import os
 import sys
 import tomllib
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
@@ -391,8 +390,9 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
     todo = [i for i, row in enumerate(rows) if row is None]
     if jobs > 1 and len(todo) > 1:
         specs = list(study.plugins if plugins is None else plugins)
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=_init_worker,
-                                 initargs=(specs,)) as pool:
+        from swebench.runner.execute import worker_pool  # stops its workers on Ctrl-C or SIGTERM
+
+        with worker_pool(min(jobs, len(todo)), _init_worker, (specs,)) as pool:
             futures = {pool.submit(_in_worker, configs[i]): i for i in todo}
             for future in as_completed(futures):
                 i = futures[future]
@@ -406,7 +406,16 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
                 finish(i, stability_of(configs[i], registry))
             except Exception as exc:
                 finish(i, _failed_row(configs[i], exc))
+    _add_outcome(rows)
     return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def _add_outcome(rows) -> None:
+    """Count the combinations that crashed, for the command line's exit code."""
+    from swebench.runner.execute import OUTCOME
+
+    errors = sum(str(row.get("reason_045", "")).startswith("error:") for row in rows)
+    OUTCOME.add(len(rows), errors=errors, column="reason_045")
 
 
 def cfl_in_file(path) -> bool:

@@ -39,8 +39,10 @@ def connect(scheduler: str | None, jobs: int, quiet: bool = False):
         _silence_distributed()
     if scheduler:
         return _connect(Client, scheduler), None
-    # No dashboard: it would take a port (8787) and print a warning when it is taken.
-    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
+    # No dashboard. Even without one the scheduler serves HTTP (health, metrics), on port 8787
+    # when dashboard_address is None, which two studies at once would fight over: any free port.
+    cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=":0",
+                           scheduler_kwargs={"dashboard": False},
                            silence_logs=logging.ERROR if quiet else logging.WARNING)
     return Client(cluster), cluster
 
@@ -55,6 +57,7 @@ def run_on_dask(session, todo, run_fn, specs, finish) -> None:
     try:
         futures = {client.submit(_worker_run, tuple(specs), run_fn, config, full, where, pure=False): (i, full)
                    for i, config, full, where in todo}
+        done = 0
         for future in as_completed(futures):
             i, full = futures[future]
             try:
@@ -62,8 +65,9 @@ def run_on_dask(session, todo, run_fn, specs, finish) -> None:
             except SwebenchError:
                 raise
             except Exception as exc:  # a lost worker, for instance
-                _check_scheduler(client)
+                _check_scheduler(client, exc, done)
                 row = error_row(full, exc)
+            done += 1
             finish(i, row)
     finally:
         _close(client, cluster)
@@ -78,28 +82,33 @@ def _connect(Client, scheduler: str):
                             "expected an address such as tcp://host:8786") from None
 
 
-def _check_scheduler(client) -> None:
-    """A run that failed because the scheduler went away: the whole study is lost, say so once."""
-    if client.status not in ("running", "connecting", "newly-created"):
-        raise SwebenchError(f"lost the connection to the Dask scheduler {client.scheduler.address!r} "
-                            f"(client {client.status}); the runs finished so far are stored")
+def _check_scheduler(client, exc: Exception, done: int) -> None:
+    """A run that failed because the scheduler went away: the rest of the study is lost too,
+    so say so once instead of giving every run an error row."""
+    lost = getattr(exc, "reason", "") == "scheduler-connection-lost" or client.status in ("closing", "closed")
+    if lost:
+        raise SwebenchError(f"lost the connection to the Dask scheduler {client.scheduler.address}; "
+                            f"the {done} runs finished before are kept (stored unless --no-store): "
+                            "run the command again to resume")
 
 
 def _close(client, cluster) -> None:
-    # Closing a client whose scheduler is gone raises or waits; neither must hide the study's fate.
+    # What distributed logs while closing (tracebacks of its reconnection attempts to a lost
+    # scheduler, among others) says nothing about the study: silence it.
+    _silence_distributed(logging.CRITICAL)
     try:
         client.close(timeout=CONNECT_TIMEOUT)
-    except Exception:
+    except Exception:  # closing a client whose scheduler is gone: nothing left to save
         pass
     if cluster is not None:
         cluster.close()
 
 
-def _silence_distributed() -> None:
-    """-q: distributed's own log lines (set up when it is imported) go too."""
-    for name in ("distributed", "distributed.client", "distributed.scheduler", "distributed.worker",
-                 "distributed.nanny", "distributed.core", "distributed.comm"):
-        logging.getLogger(name).setLevel(logging.ERROR)
+def _silence_distributed(level: int = logging.ERROR) -> None:
+    """-q: distributed's own log lines go too (its loggers get their levels when it is imported)."""
+    names = [name for name in logging.root.manager.loggerDict if name.startswith(("distributed.", "tornado"))]
+    for name in ["distributed", *names]:
+        logging.getLogger(name).setLevel(level)
 
 
 def _first_line(exc: BaseException) -> str:

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import multiprocessing
 import pickle
+import signal
 import sys
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -156,13 +158,20 @@ def _run_pool(runs, workers, run_fn, specs, finish):
 def worker_pool(workers: int, initializer, initargs):
     """A process pool whose workers are stopped at once when the block raises (an error, Ctrl-C,
     SIGTERM): otherwise they would run on, orphaned, after the parent has gone."""
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=initializer, initargs=initargs)
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=partial(_start_worker, initializer, initargs))
     try:
         yield pool
     except BaseException:
         _stop(pool)
         raise
     pool.shutdown()
+
+
+def _start_worker(initializer, initargs) -> None:
+    # A forked worker inherits the parent's SIGTERM handler, which unwinds (and a pool worker
+    # survives that) instead of dying: the parent's terminate() must end a worker.
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    initializer(*initargs)
 
 
 # -- the outcome of the studies of a command -----------------------------------------------

@@ -10,8 +10,6 @@ never stored, and the command exits non-zero.
 
 from __future__ import annotations
 
-import signal
-
 from swebench.core.config import RunConfig
 from swebench.core.errors import SwebenchError
 from swebench.core.result import RunResult
@@ -33,6 +31,7 @@ def run_one(run_fn, config: RunConfig, resolved: RunConfig, where: str, registry
 def error_row(resolved: RunConfig, exc: BaseException | str) -> dict:
     """The row of a run that did not produce a result (status ``"error"``)."""
     what = exc if isinstance(exc, str) else f"{type(exc).__name__}: {exc}"
+    what = " ".join(what.split())  # one line in a table cell
     return RunResult(config=resolved.as_dict(), status=ERROR, reason=f"error: {what}").record()
 
 
@@ -50,9 +49,6 @@ def init_worker(plugins: list[str], started=None) -> None:
     runs had started when a worker died (``started[i] = 1`` as run i begins)."""
     # An initializer that raises breaks the whole pool; keep the error for the first run.
     global _registry, _load_error, _started
-    # A forked worker inherits the parent's SIGTERM handler, which unwinds instead of dying:
-    # the parent's terminate() must end a worker.
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _started = started
     from swebench.core.registry import load_registry
 
