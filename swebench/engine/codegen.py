@@ -18,12 +18,15 @@ import functools
 import hashlib
 import importlib.util
 import inspect
+import logging
 import os
 import sys
+import tempfile
 import types
 from pathlib import Path
 
 import numba
+from numba.core.caching import FunctionCache
 
 from swebench.core.version import __version__
 
@@ -33,13 +36,102 @@ TEMPLATE_DIR = Path(__file__).parent
 ERROR_MODEL = "numpy"
 
 
+LOG = logging.getLogger("swebench.cache")
+_warned: set[str] = set()  # warnings already given by this process
+
+
 def cache_dir() -> Path:
-    """Where generated modules and Numba's compiled code live (``SWEBENCH_CACHE_DIR``)."""
+    """Where generated modules and Numba's compiled code live (``SWEBENCH_CACHE_DIR``).
+
+    Read from the environment at every call (never memoised). A folder that cannot be
+    written is replaced by one in the temporary directory, with a warning, once: Numba
+    would otherwise write elsewhere or recompile every run without a word."""
     root = os.environ.get("SWEBENCH_CACHE_DIR")
     base = Path(root) if root else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "swebench"
-    path = base / f"v{__version__}-numba{numba.__version__}-py{sys.version_info[0]}{sys.version_info[1]}"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
+    path = base / _VERSION_FOLDER
+    problem = _unwritable(path)
+    if problem is None:
+        return path
+    fallback = Path(tempfile.gettempdir()) / f"swebench-cache-{_user()}" / _VERSION_FOLDER
+    _warn_once(f"unwritable:{path}", f"the compiled-code cache folder {str(path)!r} is not writable ({problem}): "
+               f"using {str(fallback)!r} instead; set SWEBENCH_CACHE_DIR to a writable folder")
+    fallback.mkdir(parents=True, exist_ok=True)
+    return fallback
+
+
+_VERSION_FOLDER = f"v{__version__}-numba{numba.__version__}-py{sys.version_info[0]}{sys.version_info[1]}"
+
+
+def _unwritable(path: Path) -> str | None:
+    """Why ``path`` cannot hold the cache (created if need be), or None. A real write, since
+    permission bits say nothing for root or read-only file systems."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".probe-"):
+            pass
+    except OSError as exc:
+        return exc.strerror or type(exc).__name__
+    return None
+
+
+def _user() -> str:
+    return str(os.getuid()) if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")
+
+
+def _warn_once(key: str, message: str) -> None:
+    if key not in _warned:
+        _warned.add(key)
+        LOG.warning(message)
+
+
+class _RecoveringCache(FunctionCache):
+    """Numba's on-disk cache of one function, except that a file that cannot be loaded
+    (truncated, garbage, from an incompatible build) does not fail every later run: the
+    combination's cache files are discarded, with one warning, and the function is compiled
+    again (and cached afresh)."""
+
+    def load_overload(self, sig, target_context):
+        try:
+            return super().load_overload(sig, target_context)
+        except Exception as exc:
+            discard_cache(Path(self._cache_path), self._py_func.__module__, exc)
+            return None
+
+
+def discard_cache(folder: Path, module_name: str, reason: BaseException) -> list[Path]:
+    """Delete the compiled-code files of one generated module (one plugin combination)."""
+    removed = []
+    for path in folder.glob(f"{module_name}.*"):
+        try:
+            path.unlink()
+            removed.append(path)
+        except FileNotFoundError:  # another process discarded it first
+            pass
+    _warn_once(f"corrupt:{folder / module_name}",
+               f"the compiled code cached for {module_name} in {str(folder)!r} could not be loaded "
+               f"({type(reason).__name__}: {reason}): discarded {len(removed)} files, compiling again")
+    return removed
+
+
+def cached_njit(**options):
+    """``numba.njit(cache=True, **options)`` with a cache that recovers from corrupt files
+    (the decorator of the loop templates in generated modules)."""
+    def decorate(func):
+        dispatcher = numba.njit(**options)(func)
+        # What Dispatcher.enable_caching() does, with the recovering cache class.
+        dispatcher._cache = _RecoveringCache(dispatcher.py_func)
+        return dispatcher
+
+    return decorate
+
+
+def _compiled_njit(*args, cache: bool = False, **options):
+    """The ``njit`` of generated modules: numba.njit, with :func:`cached_njit` for cache=True."""
+    options.setdefault("error_model", ERROR_MODEL)
+    decorate = cached_njit(**options) if cache else numba.njit(**options)
+    if len(args) == 1 and callable(args[0]):
+        return decorate(args[0])
+    return decorate
 
 
 def jit_plugin(func, compiled: bool = True):
@@ -114,10 +206,9 @@ def build(templates: tuple[str, ...], plugins: dict, flags: dict, compiled: bool
     """The compiled module for this combination: plugins by role, flags as constants."""
     header = ["# Generated by swebench.engine.codegen for one plugin combination. Do not edit.",
               "import math", "import numpy as np", "import numba",
-              "from swebench.engine.codegen import bind, _identity_decorator",
+              "from swebench.engine.codegen import bind, _identity_decorator, _compiled_njit",
               f"COMPILED = {compiled!r}",
-              "import functools",
-              f"njit = functools.partial(numba.njit, error_model={ERROR_MODEL!r}) if COMPILED else _identity_decorator"]
+              "njit = _compiled_njit if COMPILED else _identity_decorator"]
     digest = hashlib.sha256()
     for role, func in sorted(plugins.items()):
         module_name, function_name, path = _plugin_locator(func)
