@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 import pandas as pd
 
 from swebench.core.errors import ConfigError, SwebenchError
+from swebench.runner.run import resolve_run
 from swebench.runner.store import ResultStore, describe, run_key
 from swebench.runner.study import Study
 from swebench.runner.worker import ERROR, error_row, init_worker, is_error, run_in_worker, run_one
@@ -59,7 +60,7 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         raise ConfigError(f"a scheduler ({scheduler!r}) is used only by the dask executor, not by "
                           f"{executor!r}: add --executor dask, or leave out --scheduler")
     wheres = study.where or [str(study.path)] * len(study.runs)
-    resolved = [config.resolve(registry, where) for config, where in zip(study.runs, wheres)]
+    resolved = [resolve_run(config, registry, where) for config, where in zip(study.runs, wheres)]
     descriptions = [describe(full, registry) for full in resolved] if store is not None else []
     keys = [run_key(d) for d in descriptions]
     rows: list[dict | None] = [None] * len(resolved)

@@ -2,14 +2,99 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError, PluginError, SwebenchError
 from swebench.core.result import RunResult
 
 
 def run(config: RunConfig, registry, where: str = "run") -> RunResult:
-    """Run ``config``. Bad configuration raises ConfigError/PluginError; numerical
+    """Run ``config``. Bad configuration raises ConfigError/PluginError (so do a run that
+    cannot fit in memory and a plugin that raises while the run is set up); numerical
     failure (NaN, negative depth, ...) returns a result with status ``"failed"``."""
-    resolved = config.resolve(registry, where)
+    resolved = resolve_run(config, registry, where)
     scheme = registry.get("scheme", resolved.scheme).obj
     scene = registry.get("scene", resolved.scene).obj
     return scheme.simulate(resolved, scene, registry)
+
+
+def resolve_run(config: RunConfig, registry, where: str = "run") -> RunConfig:
+    """``config.resolve``, which evaluates the scene at the run's n points, after the memory
+    check, and with an exception raised by a plugin turned into one PluginError naming it."""
+    check_memory(config, registry, where)
+    try:
+        return config.resolve(registry, where)
+    except SwebenchError:
+        raise
+    except Exception as exc:
+        raise plugin_error(exc, registry, where) from exc
+
+
+# -- memory ---------------------------------------------------------------------------------
+
+def check_memory(config: RunConfig, registry, where: str = "run") -> None:
+    """Refuse, before anything is allocated, a run whose time loop alone needs more memory
+    than the system has available (names are checked later, by resolve)."""
+    from swebench.engine import memory
+
+    try:
+        scheme = registry.get("scheme", config.scheme).obj
+        kernel = config.kernel or scheme.defaults.get("kernel")
+        support = registry.get("kernel", kernel).obj.support if kernel else 0.0
+    except SwebenchError:  # an unknown name: resolve() reports it
+        return
+    def chosen(key, default):  # the run's value, or its scheme's default
+        value = getattr(config, key)
+        return scheme.defaults.get(key, default) if value is None else value
+
+    jitter = chosen("jitter", 0.0) if chosen("layout", "uniform") == "jittered" else 0.0
+    loop = memory.loop_bytes(scheme.discretisation, config.n, support, chosen("h_ratio", 1.0), jitter)
+    available = memory.available_bytes()
+    if loop is None or available is None or memory.PEAK_FACTOR * loop <= available:
+        return
+    raise ConfigError(f"{where}: n = {config.n} needs about {memory.PEAK_FACTOR * loop / 2**20:,.0f} MB "
+                      f"({loop / 2**20:,.0f} MB of arrays in the time loop of scheme {config.scheme!r}, "
+                      f"{memory.PEAK_FACTOR:g}x that while it is set up), more than the "
+                      f"{available / 2**20:,.0f} MB of memory available (MemAvailable); use a smaller n")
+
+
+# -- plugins that raise ---------------------------------------------------------------------
+
+def plugin_error(exc: Exception, registry, where: str) -> SwebenchError:
+    """One error for an exception raised while a run was set up: it names the registered
+    plugin whose function raised (the innermost one on the traceback) and its origin."""
+    owners = _function_owners(registry)
+    entry, function = None, None
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code in owners:
+            entry, function = owners[tb.tb_frame.f_code], tb.tb_frame.f_code.co_name
+        tb = tb.tb_next
+    what = f"{type(exc).__name__}: {exc}"
+    if entry is None:
+        return SwebenchError(f"{where}: setting up the run raised {what}")
+    return PluginError(f"{where}: {entry.kind} {entry.name!r} ({entry.origin}) raised {what} "
+                       f"in {function}()")
+
+
+def _function_owners(registry) -> dict:
+    """The code object of every function a registered plugin provides, and its entry."""
+    owners = {}
+    for entry in registry.entries():
+        obj = entry.obj
+        for func in (obj, *(getattr(obj, role, None) for role in _FUNCTION_ROLES)):
+            code = _code_of(func)
+            if code is not None:
+                owners.setdefault(code, entry)
+    return owners
+
+
+_FUNCTION_ROLES = ("initial", "topography", "exact", "simulate", "theta", "dtheta")
+
+
+def _code_of(func):
+    while isinstance(func, partial):
+        func = func.func
+    func = getattr(func, "py_func", func)  # a Numba dispatcher
+    return getattr(func, "__code__", None)
