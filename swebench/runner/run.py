@@ -41,8 +41,10 @@ def check_memory(config: RunConfig, registry, where: str = "run") -> None:
     try:
         scheme = registry.get("scheme", config.scheme).obj
         kernel = config.kernel or scheme.defaults.get("kernel")
-        support = registry.get("kernel", kernel).obj.support if kernel else 0.0
+        support = getattr(registry.get("kernel", kernel).obj, "support", None) if kernel else 0.0
     except SwebenchError:  # an unknown name: resolve() reports it
+        return
+    if support is None:
         return
     def chosen(key, default):  # the run's value, or its scheme's default
         value = getattr(config, key)
