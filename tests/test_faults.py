@@ -203,7 +203,7 @@ def test_the_memory_estimate_is_within_5_percent_of_the_loops_arrays(choices):
 def test_a_run_that_cannot_fit_is_refused_before_allocating(monkeypatch):
     monkeypatch.setattr(memory, "available_bytes", lambda: 2**20)  # 1 MB
     with pytest.raises(ConfigError, match=r"n = 100000 needs about \d+ MB .* more than the 1 MB of memory available"):
-        run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=100_000), load_registry())
+        run(RunConfig(scene="goutal-tf", scheme="sph-wb", n=100_000, steps=1), load_registry())
 
 
 def test_the_cli_refuses_n_1e9_in_one_line(tmp_path, capsys):
