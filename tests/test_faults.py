@@ -232,3 +232,16 @@ def test_the_outcome_tally_counts_statuses():
     outcome = execute.Outcome()
     outcome.add_rows(pd.DataFrame({"status": ["ok", "failed", "error", "error"]}))
     assert (outcome.runs, outcome.failed, outcome.errors) == (4, 1, 2)
+
+
+def test_a_crashed_stability_combination_makes_the_command_exit_1(tmp_path, capsys, monkeypatch):
+    from swebench.analysis import stability
+
+    def crash(*args, **kwargs):
+        raise RuntimeError("a bug in the bisection")
+
+    monkeypatch.setattr(stability, "stability_of", crash)
+    path = tmp_path / "st.toml"
+    path.write_text('name = "st"\n[[sweep]]\nscheme = "hydrostatic-upwind"\nscene = "dam-break"\nn = 50\n')
+    assert main(["stability", str(path), "-j", "1", "--no-store", "--format", "csv"]) == 1
+    assert "1 of 1 runs raised errors (not results, not stored): see the `reason_045` column" in capsys.readouterr().err

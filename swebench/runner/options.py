@@ -59,7 +59,8 @@ def add_run_options(p) -> None:
     p.add_argument("--executor", choices=("processes", "serial", "dask"), default="processes",
                    help="where runs go: local processes (default), this process, or a Dask cluster")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="Dask scheduler address (with --executor dask; default: a local cluster of -j workers)")
+                   help="Dask scheduler address, e.g. tcp://host:8786 (only with --executor dask, else an "
+                        "error; default: a local cluster of -j workers)")
 
 
 def registry_for(args, study=None):
