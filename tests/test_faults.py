@@ -92,6 +92,14 @@ def test_a_killed_worker_costs_only_its_own_run(tmp_path, faulty_registry):
     assert lost["status"] == "error" and "worker process died twice" in lost["reason"]
 
 
+def test_workers_that_die_before_any_run_give_error_rows_not_a_loop(tmp_path):
+    dies = str(Path(FAULTY).with_name("dies_in_workers.py"))
+    study = load_study(study_file(tmp_path, "hydrostatic-upwind", [20, 40, 80]))
+    df = run_study(study, load_registry([FAULTY, dies]), jobs=2, plugins=[FAULTY, dies])
+    assert list(df["status"]) == ["error"] * 3
+    assert set(df["reason"]) == {f"error: {execute.DEAD_POOL}"}
+
+
 # -- 3. SIGTERM ends the workers -------------------------------------------------------------
 
 def test_sigterm_ends_the_worker_processes_and_keeps_stored_runs(tmp_path):

@@ -1,8 +1,9 @@
 """The ``swebench`` command: list and document plugins, run studies, print the talk's table.
 
 Each subcommand is defined where its work is done (a module with ``configure_parser`` and
-``cmd_*``); this module only assembles them and turns a user's error into one line and
-exit code 2.
+``cmd_*``); this module only assembles them and sets the exit code: a user's error is one
+line and 2; runs that raised errors (or, with --strict, failed numerically) give 1 after the
+output; Ctrl-C 130, SIGTERM 143.
 """
 
 from __future__ import annotations
@@ -71,6 +72,11 @@ def _commands():
     )
 
 
+# Commands that run studies: a run that raised an error makes them exit 1 (after writing
+# what they have), and --strict does the same for numerical failures.
+STUDY_COMMANDS = ("run", "table", "speed", "converge", "stability")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="swebench", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -85,11 +91,6 @@ def build_parser() -> argparse.ArgumentParser:
                                 "runs that raised errors always make the command exit 1")
         p.set_defaults(func=func)
     return parser
-
-
-# Commands that run studies: a run that raised an error makes them exit 1 (after writing
-# what they have), and --strict does the same for numerical failures.
-STUDY_COMMANDS = ("run", "table", "speed", "converge", "stability")
 
 
 class Terminated(BaseException):
@@ -108,7 +109,7 @@ def main(argv=None) -> int:
                         format="swebench: %(message)s", stream=sys.stderr)
     from swebench.runner.execute import OUTCOME
 
-    OUTCOME.__init__()  # the tally of this command's runs only
+    OUTCOME.reset()  # the tally of this command's runs only
     previous = _handle_sigterm(_on_sigterm)
     try:
         code = args.func(args)

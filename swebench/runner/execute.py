@@ -117,8 +117,12 @@ def _run_parallel(todo, run_fn, jobs, specs, finish) -> None:
             raise ConfigError("run_fn must be a module-level function to run with jobs > 1") from None
     queue, lost = list(todo), []
     while queue:
-        started, queue = _run_pool(queue, min(jobs, len(queue)), run_fn, specs, finish)
-        lost += started
+        started, rest = _run_pool(queue, min(jobs, len(queue)), run_fn, specs, finish)
+        if not started and len(rest) == len(queue):  # workers die before any run starts
+            for i, _, full, _ in rest:
+                finish(i, error_row(full, DEAD_POOL))
+            rest = []
+        queue, lost = rest, lost + started
     while lost:
         started, lost = _run_pool(lost, 1, run_fn, specs, finish)
         for i, _, full, _ in started:
@@ -126,6 +130,7 @@ def _run_parallel(todo, run_fn, jobs, specs, finish) -> None:
 
 
 LOST_WORKER = "its worker process died twice (killed by a signal, or out of memory)"
+DEAD_POOL = "the worker processes died before any run started"
 
 
 def _run_pool(runs, workers, run_fn, specs, finish):
@@ -190,6 +195,9 @@ class Outcome:
     def add(self, runs: int, failed: int = 0, errors: int = 0, column: str = "reason") -> None:
         self.runs, self.failed, self.errors = self.runs + runs, self.failed + failed, self.errors + errors
         self.column = column
+
+    def reset(self) -> None:
+        self.runs, self.failed, self.errors, self.column = 0, 0, 0, "reason"
 
     def add_rows(self, df: pd.DataFrame) -> None:
         status = df["status"] if "status" in df else pd.Series(dtype=object)
