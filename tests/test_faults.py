@@ -53,7 +53,8 @@ def test_an_error_row_is_marked_and_not_stored_a_numerical_failure_is_stored(tmp
     store = ResultStore(tmp_path / "runs")
     df = run_study(load_study(study_file(tmp_path, "test-flaky", [10, 14, 15])), faulty_registry, store=store)
     assert list(df["status"]) == ["ok", "error", "failed"]
-    assert df["reason"].iloc[1] == "error: RuntimeError: a bug in the scheme"
+    assert df["reason"].iloc[1] == ("error: RuntimeError: a bug in the scheme (raised by scheme 'test-flaky' "
+                                    f"(file {FAULTY}), in raise_on_14_fail_on_15())")
     stored = sorted(p.name for p in (tmp_path / "runs").iterdir())
     assert stored == sorted(df["run_key"].iloc[[0, 2]])  # the ok and the failed run, not the error
 

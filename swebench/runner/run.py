@@ -65,19 +65,27 @@ def check_memory(config: RunConfig, registry, where: str = "run") -> None:
 
 def plugin_error(exc: Exception, registry, where: str) -> SwebenchError:
     """One error for an exception raised while a run was set up: it names the registered
-    plugin whose function raised (the innermost one on the traceback) and its origin."""
+    plugin whose function raised and its origin."""
+    what = f"{type(exc).__name__}: {exc}"
+    culprit = blame(exc, registry)
+    if not culprit:
+        return SwebenchError(f"{where}: setting up the run raised {what}")
+    return PluginError(f"{where}: {what} (raised by {culprit})")
+
+
+def blame(exc: BaseException, registry) -> str:
+    """The registered plugin whose function raised ``exc`` (the innermost one on its
+    traceback), as "scene 'x' (file x.py), in f()"; "" when no plugin's code raised it."""
     owners = _function_owners(registry)
-    entry, function = None, None
+    found = ""
     tb = exc.__traceback__
     while tb is not None:
-        if tb.tb_frame.f_code in owners:
-            entry, function = owners[tb.tb_frame.f_code], tb.tb_frame.f_code.co_name
+        code = tb.tb_frame.f_code
+        if code in owners:
+            entry = owners[code]
+            found = f"{entry.kind} {entry.name!r} ({entry.origin}), in {code.co_name}()"
         tb = tb.tb_next
-    what = f"{type(exc).__name__}: {exc}"
-    if entry is None:
-        return SwebenchError(f"{where}: setting up the run raised {what}")
-    return PluginError(f"{where}: {entry.kind} {entry.name!r} ({entry.origin}) raised {what} "
-                       f"in {function}()")
+    return found
 
 
 def _function_owners(registry) -> dict:

@@ -25,7 +25,10 @@ def run_one(run_fn, config: RunConfig, resolved: RunConfig, where: str, registry
     except SwebenchError as exc:
         raise type(exc)(f"{where}: {exc}") from exc
     except Exception as exc:
-        return error_row(resolved, exc)
+        from swebench.runner.run import blame
+
+        culprit = blame(exc, registry) if registry is not None else ""
+        return error_row(resolved, f"{type(exc).__name__}: {exc}" + (f" (raised by {culprit})" if culprit else ""))
 
 
 def error_row(resolved: RunConfig, exc: BaseException | str) -> dict:
