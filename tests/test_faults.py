@@ -63,8 +63,10 @@ def test_cli_exits_1_with_a_summary_when_a_run_raised_and_writes_its_csv(tmp_pat
     path = study_file(tmp_path, "test-flaky", [10, 14, 15])
     out = tmp_path / "out.csv"
     assert main(["run", str(path), "-q", "--no-store", "-j", "1", "-o", str(out)]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["swebench: 1 of 3 runs raised errors (not results, not stored): see the `reason` column"]
+    printed = capsys.readouterr()
+    assert printed.err.strip().splitlines() == [
+        "swebench: 1 of 3 runs raised errors (not results, not stored): see the `reason` column"]
+    assert "3 runs: 1 ok, 1 failed, 1 error; results written to" in printed.out
     assert list(pd.read_csv(out)["status"]) == ["ok", "error", "failed"]
 
 

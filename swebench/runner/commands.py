@@ -38,8 +38,9 @@ def cmd_run(args) -> int:
     study, df = run_from_args(args)
     path = write_csv(df, args.output or Path(args.results) / f"{study.name}.csv")
     print(to_markdown(summary(df), formats={"n": integer, "steps": integer, "wall": seconds}))
-    print(f"\n{len(df)} runs, {int((df.get('status') == 'ok').sum()) if len(df) else 0} ok; "
-          f"results written to {path}")
+    counts = df["status"].value_counts() if "status" in df else {}
+    outcome = ", ".join(f"{int(counts.get(status, 0))} {status}" for status in ("ok", "failed", "error"))
+    print(f"\n{len(df)} runs: {outcome}; results written to {path}")
     return 0
 
 
