@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -184,11 +185,13 @@ def test_an_unusable_cache_folder_is_reported_once_and_replaced(tmp_path, monkey
     blocker = tmp_path / "a-file"
     blocker.write_text("")
     monkeypatch.setenv("SWEBENCH_CACHE_DIR", str(blocker / "cache"))  # below a file: cannot exist
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))  # where the fallback goes
+    (tmp_path / "tmp").mkdir()
     with caplog.at_level("WARNING", logger="swebench.cache"):
         first, second = codegen.cache_dir(), codegen.cache_dir()
     warnings = [r.getMessage() for r in caplog.records if r.name == "swebench.cache"]
     assert len(warnings) == 1 and "is not writable" in warnings[0] and "SWEBENCH_CACHE_DIR" in warnings[0]
-    assert first == second and first.is_dir() and str(blocker) not in str(first)
+    assert first == second and first.is_dir() and first.is_relative_to(tmp_path / "tmp")
 
 
 # -- 5. memory -------------------------------------------------------------------------------
