@@ -22,6 +22,7 @@ def test_dask_local_cluster_results_equal_local_ones(registry, tmp_path):
 
 # -- faults: one line, no traceback, a non-zero exit ----------------------------------------
 
+import os  # noqa: E402
 import socket  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -70,8 +71,11 @@ def test_a_scheduler_without_the_dask_executor_is_an_error(tmp_path, capsys):
     assert "used only by the dask executor" in one_error_line(capsys)
 
 
-def test_a_local_cluster_serves_nothing_on_the_dashboard_port_and_q_silences_it(capfd):
-    client, cluster = dask_executor.connect(None, 1, quiet=True)
+def test_a_local_cluster_serves_nothing_on_the_dashboard_port_and_q_silences_it(capfd, tmp_path):
+    import dask
+
+    with dask.config.set({"temporary-directory": str(tmp_path)}):  # the workers' scratch space
+        client, cluster = dask_executor.connect(None, 1, quiet=True)
     try:
         ports = [sock.getsockname()[1] for sock in cluster.scheduler.http_server._sockets.values()]
         assert 8787 not in ports
@@ -89,10 +93,13 @@ def free_port() -> int:
 def test_a_lost_scheduler_stops_the_study_in_one_line_and_keeps_finished_runs(tmp_path, capsys):
     address = f"tcp://127.0.0.1:{free_port()}"
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    env = {**os.environ, "DASK_TEMPORARY_DIRECTORY": str(tmp_path / "dask")}  # scratch space in tmp_path
     scheduler = subprocess.Popen([*dask, "--host", "127.0.0.1", "--port", address.rsplit(":", 1)[1],
-                                  "--dashboard-address", ":0"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                  "--dashboard-address", ":0"], env=env, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL)
     worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
-                               "--nthreads", "1", "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               "--nthreads", "1", "--no-dashboard", "--local-directory", str(tmp_path / "dask")],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     runs = tmp_path / "results" / "slow" / "runs"
 
     def kill_scheduler_once_a_run_is_stored():
