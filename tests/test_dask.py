@@ -80,7 +80,7 @@ def test_a_local_cluster_serves_nothing_on_the_dashboard_port_and_q_silences_it(
         ports = [sock.getsockname()[1] for sock in cluster.scheduler.http_server._sockets.values()]
         assert 8787 not in ports
     finally:
-        dask_executor._close(client, cluster)
+        dask_executor.close_session(client, cluster)
     assert "distributed" not in capfd.readouterr().err
 
 

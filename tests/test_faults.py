@@ -149,7 +149,7 @@ def forget_generated_modules(monkeypatch):
 
 
 def loop_cache_file(cache, suffix):
-    (path,) = (cache / codegen._VERSION_FOLDER / "__pycache__").glob(f"*.fv_run-*{suffix}")
+    (path,) = (cache / codegen.VERSION_FOLDER / "__pycache__").glob(f"*.fv_run-*{suffix}")
     return path
 
 
@@ -174,7 +174,7 @@ def test_a_truncated_cache_file_is_discarded_and_compiled_again_once(fresh_cache
 def test_a_garbage_generated_module_is_rewritten(fresh_cache, monkeypatch):
     registry = load_registry()
     reference = run(FV_RUN, registry)
-    (module,) = (fresh_cache / codegen._VERSION_FOLDER).glob("swebench_generated_*.py")
+    (module,) = (fresh_cache / codegen.VERSION_FOLDER).glob("swebench_generated_*.py")
     module.write_text("this is not python (\n")
     forget_generated_modules(monkeypatch)
     again = run(FV_RUN, registry)

@@ -48,18 +48,18 @@ def cache_dir() -> Path:
     would otherwise write elsewhere or recompile every run without a word."""
     root = os.environ.get("SWEBENCH_CACHE_DIR")
     base = Path(root) if root else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "swebench"
-    path = base / _VERSION_FOLDER
+    path = base / VERSION_FOLDER
     problem = _unwritable(path)
     if problem is None:
         return path
-    fallback = Path(tempfile.gettempdir()) / f"swebench-cache-{_user()}" / _VERSION_FOLDER
+    fallback = Path(tempfile.gettempdir()) / f"swebench-cache-{_user()}" / VERSION_FOLDER
     _warn_once(f"unwritable:{path}", f"the compiled-code cache folder {str(path)!r} is not writable ({problem}): "
                f"using {str(fallback)!r} instead; set SWEBENCH_CACHE_DIR to a writable folder")
     fallback.mkdir(parents=True, exist_ok=True)
     return fallback
 
 
-_VERSION_FOLDER = f"v{__version__}-numba{numba.__version__}-py{sys.version_info[0]}{sys.version_info[1]}"
+VERSION_FOLDER = f"v{__version__}-numba{numba.__version__}-py{sys.version_info[0]}{sys.version_info[1]}"
 
 
 def _unwritable(path: Path) -> str | None:

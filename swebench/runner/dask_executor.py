@@ -70,7 +70,7 @@ def run_on_dask(session, todo, run_fn, specs, finish) -> None:
             done += 1
             finish(i, row)
     finally:
-        _close(client, cluster)
+        close_session(client, cluster)
 
 
 def _connect(Client, scheduler: str):
@@ -92,7 +92,7 @@ def _check_scheduler(client, exc: Exception, done: int) -> None:
                             "run the command again to resume")
 
 
-def _close(client, cluster) -> None:
+def close_session(client, cluster) -> None:
     # What distributed logs while closing (tracebacks of its reconnection attempts to a lost
     # scheduler, among others) says nothing about the study: silence it.
     _silence_distributed(logging.CRITICAL)
