@@ -93,6 +93,7 @@ def _check_scheduler(client, exc: Exception, done: int) -> None:
 
 
 def close_session(client, cluster) -> None:
+    """Close the client of :func:`connect`, and its local cluster if it made one."""
     # What distributed logs while closing (tracebacks of its reconnection attempts to a lost
     # scheduler, among others) says nothing about the study: silence it.
     _silence_distributed(logging.CRITICAL)
