@@ -82,7 +82,7 @@ def test_plugins_fit_a_100_column_terminal_with_names_and_kinds_whole(monkeypatc
 
 def _log_a_status_line(config, registry):
     logging.getLogger("swebench.run").info("t = %.6g (%s)", 45.3, "7.6 %")
-    raise RuntimeError("stop here")  # a failed row: the run itself does not matter
+    raise RuntimeError("stop here")  # an error row: the run itself does not matter
 
 
 def test_status_lines_of_a_study_run_name_the_run(caplog):
@@ -91,7 +91,7 @@ def test_status_lines_of_a_study_run_name_the_run(caplog):
     config = RunConfig(scene="goutal-tf", scheme="sph-wb", n=200, flux="hll", kernel="cubic-spline", h_ratio=1.0)
     with caplog.at_level(logging.INFO, logger="swebench.run"):
         row = run_one(_log_a_status_line, config, config, "test", None)
-    assert row["status"] == "failed"
+    assert row["status"] == "error"
     assert caplog.records[-1].getMessage() == "[sph-wb hll cubic-spline h/dx=1 goutal-tf n=200] t = 45.3 (7.6 %)"
     labelled = RunConfig(scene="goutal-sf", scheme="sph-wb", n=50, label="mine")
     with caplog.at_level(logging.INFO, logger="swebench.run"):

@@ -58,7 +58,6 @@ from __future__ import annotations
 import math
 import sys
 import tomllib
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from functools import partial
 from pathlib import Path
@@ -402,6 +401,7 @@ def stability_map(study_or_path, registry, jobs: int = 1, plugins=None, store: P
         _bisect_all(configs, todo, registry, jobs, list(study.plugins if plugins is None else plugins), finish)
     finally:
         bar.close()
+    _add_outcome(rows)
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
@@ -418,8 +418,9 @@ def _bisect_all(configs, todo, registry, jobs, specs, finish) -> None:
     from concurrent.futures import as_completed
 
     if jobs > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=_init_worker,
-                                 initargs=(specs,)) as pool:
+        from swebench.runner.execute import worker_pool  # stops its workers on Ctrl-C or SIGTERM
+
+        with worker_pool(min(jobs, len(todo)), _init_worker, (specs,)) as pool:
             futures = {pool.submit(_in_worker, configs[i]): i for i in todo}
             for future in as_completed(futures):
                 i = futures[future]
@@ -433,6 +434,14 @@ def _bisect_all(configs, todo, registry, jobs, specs, finish) -> None:
                 finish(i, _labelled_stability_of(configs[i], registry))
             except Exception as exc:
                 finish(i, _failed_row(configs[i], exc))
+
+
+def _add_outcome(rows) -> None:
+    """Count the combinations that crashed, for the command line's exit code."""
+    from swebench.runner.execute import OUTCOME
+
+    errors = sum(str(row.get("reason_045", "")).startswith("error:") for row in rows)
+    OUTCOME.add(len(rows), errors=errors, column="reason_045")
 
 
 def cfl_in_file(path) -> bool:

@@ -1,8 +1,9 @@
 """The ``swebench`` command: list and document plugins, run studies, print the talk's table.
 
 Each subcommand is defined where its work is done (a module with ``configure_parser`` and
-``cmd_*``); this module only assembles them and turns a user's error into one line and
-exit code 2.
+``cmd_*``); this module only assembles them and sets the exit code: a user's error is one
+line and 2; runs that raised errors (or, with --strict, failed numerically) give 1 after the
+output; Ctrl-C 130, SIGTERM 143.
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ import logging
 import os
 import re
 import shutil
+import signal
 import sys
+import threading
 
 from swebench.core.errors import PluginError, SwebenchError
 from swebench.core.registry import KINDS
@@ -175,6 +178,11 @@ def _version() -> str:
             f"NumPy {version_of('numpy')}, Numba {version_of('numba')})")
 
 
+# Commands that run studies: a run that raised an error makes them exit 1 (after writing
+# what they have), and --strict does the same for numerical failures.
+STUDY_COMMANDS = ("run", "table", "speed", "converge", "stability")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="swebench", description="Compare numerical schemes for the 1D shallow-water equations: "
                                                  "list and document plugins, run studies, print the talk's table.",
@@ -188,8 +196,21 @@ def build_parser() -> argparse.ArgumentParser:
         configure(p)
         if "-q" not in p._option_string_actions:
             options.add_quiet_option(p)  # -q is common to every command: no status lines
+        if name in STUDY_COMMANDS:
+            p.add_argument("--strict", action="store_true",
+                           help="also exit 1 when a run failed numerically (blow-up, negative depth, step budget); "
+                                "runs that raised errors always make the command exit 1")
         p.set_defaults(func=func)
     return parser
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that the command unwinds like Ctrl-C: worker
+    processes are stopped and finished runs are already stored."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
 
 
 def main(argv=None) -> int:
@@ -201,8 +222,12 @@ def main(argv=None) -> int:
     # Status lines of long runs (swebench.run) go to stderr unless -q.
     logging.basicConfig(level=logging.WARNING if getattr(args, "quiet", False) else logging.INFO,
                         format="swebench: %(message)s", handlers=[StatusHandler()])
+    from swebench.runner.execute import OUTCOME
+
+    OUTCOME.reset()  # the tally of this command's runs only
+    previous = _handle_sigterm(_on_sigterm)
     try:
-        return args.func(args)
+        code = args.func(args)
     except SwebenchError as exc:
         print(f"swebench: error: {_with_broken_note(exc)}", file=sys.stderr)
         return 2
@@ -212,6 +237,31 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # output piped into `head`: the reader has all it wants
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit's flush
         return 0
+    except Terminated:
+        print("swebench: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    finally:
+        _handle_sigterm(previous)
+    return _exit_code(code, OUTCOME, getattr(args, "strict", False))
+
+
+def _handle_sigterm(handler):
+    """Install ``handler`` for SIGTERM (only the main thread may); return the previous one."""
+    if threading.current_thread() is not threading.main_thread() or handler is None:
+        return None
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _exit_code(code: int, outcome, strict: bool) -> int:
+    """1 with a one-line summary on stderr when runs raised errors (or, with --strict,
+    failed numerically); otherwise the command's own code."""
+    if outcome.errors:
+        print(f"swebench: {outcome.errors} of {outcome.runs} runs raised errors (not results, not stored): "
+              f"see the `{outcome.column}` column", file=sys.stderr)
+    if strict and outcome.failed:
+        print(f"swebench: {outcome.failed} of {outcome.runs} runs failed numerically (--strict): "
+              f"see the `{outcome.column}` column", file=sys.stderr)
+    return 1 if code == 0 and (outcome.errors or (strict and outcome.failed)) else code
 
 
 def _with_broken_note(exc: SwebenchError) -> str:

@@ -135,14 +135,15 @@ def config_from_values(values: dict, where: str) -> RunConfig:
     return RunConfig.from_dict(values, where)
 
 
-def resolve_runs(study: Study, registry) -> tuple[list[RunConfig], list[RunConfig], list[str]]:
-    """The study's runs, their resolved configurations (defaults filled in, names checked)
-    and where each comes from, parallel lists; a run that resolves like an earlier one
-    (``flux = "hll"`` written out beside the scheme's default) is the same run: dropped."""
+def resolve_runs(study: Study, registry, resolve=RunConfig.resolve) -> tuple[list[RunConfig], list[RunConfig], list[str]]:
+    """The study's runs, their resolved configurations (defaults filled in, names checked,
+    by ``resolve(config, registry, where)``) and where each comes from, parallel lists; a
+    run that resolves like an earlier one (``flux = "hll"`` written out beside the scheme's
+    default) is the same run: dropped."""
     wheres = study.where or [str(study.path)] * len(study.runs)
     first: dict[RunConfig, tuple[RunConfig, str]] = {}
     for config, where in zip(study.runs, wheres):
-        first.setdefault(config.resolve(registry, where), (config, where))
+        first.setdefault(resolve(config, registry, where), (config, where))
     return [config for config, _ in first.values()], list(first), [where for _, where in first.values()]
 
 
