@@ -7,8 +7,9 @@ from swebench.core.registry import load_registry
 
 PLUGIN_DIR = Path(__file__).parent / "plugins"
 ROOT = Path(__file__).resolve().parents[1]
-# Not the project's files: the environment, git's own, caches Python writes on import.
-NOT_THE_TREE = {".git", ".venv", "__pycache__", ".pytest_cache"}
+# Not the project's files: the environment, git's own, caches Python writes on import, and
+# the compiled-code cache (CI keeps it in .cache/ inside the checkout: SWEBENCH_CACHE_DIR).
+NOT_THE_TREE = {".git", ".venv", "__pycache__", ".pytest_cache", ".cache"}
 
 
 @pytest.fixture(scope="session")
@@ -20,8 +21,10 @@ def registry():
 def tree_snapshot(root: Path = ROOT) -> set[str]:
     """Every file of the repository tree (results/ and figures/ included, ignored or not)."""
     files = set()
+    cache = Path(os.environ.get("SWEBENCH_CACHE_DIR", root / ".cache")).resolve()
     for folder, dirs, names in os.walk(root):
-        dirs[:] = [d for d in dirs if d not in NOT_THE_TREE and not d.endswith(".egg-info")]
+        dirs[:] = [d for d in dirs if d not in NOT_THE_TREE and not d.endswith(".egg-info")
+                   and Path(folder, d).resolve() != cache]
         for name in names:
             files.add(os.path.relpath(os.path.join(folder, name), root))
     return files
