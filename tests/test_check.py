@@ -8,6 +8,7 @@ import csv
 import importlib
 import importlib.metadata
 import importlib.util
+import os
 import re
 import subprocess
 import sys
@@ -37,7 +38,17 @@ def swebench(*args, cwd):
 
 # -- (a) every built-in plugin passes its battery ------------------------------------------------
 
-@pytest.mark.parametrize("kind, name", BUILTINS, ids=[f"{k}-{n}" for k, n in BUILTINS])
+# A flux's battery compiles a loop for every source, average and scheme it is paired with
+# (about 20 s from an empty cache); the default suite runs it for HLL, the flux of the talk's
+# table, and test_fluxes.py / test_well_balanced.py check every flux's contracts and lake at
+# rest. The other fluxes' whole batteries run with -m slow.
+FULL_BATTERY_FLUXES = ("hll",)
+BATTERY_CASES = [pytest.param(kind, name, id=f"{kind}-{name}",
+                              marks=[pytest.mark.slow] if kind == "flux" and name not in FULL_BATTERY_FLUXES else [])
+                 for kind, name in BUILTINS]
+
+
+@pytest.mark.parametrize("kind, name", BATTERY_CASES)
 def test_every_builtin_passes_the_battery(kind, name):
     report = check(BUILTIN, kind, name)
     assert report.ok, report.format()
@@ -231,8 +242,10 @@ def _can_build_without_isolation() -> bool:
 
 
 @pytest.fixture
-def installed_package(tmp_path):
-    """A tiny package with the flux and an entry point, pip-installed; uninstalled afterwards."""
+def installed_package(tmp_path, monkeypatch):
+    """A tiny package with the flux and an entry point, pip-installed into a folder of its own
+    that this process and its subprocesses put first on their path (the test environment's
+    site-packages is left alone, so that tests running beside this one see no extra plugin)."""
     package = tmp_path / "pkg"
     package.mkdir()
     (package / f"{MODULE}.py").write_text(textwrap.dedent(MYFLUX))
@@ -251,14 +264,16 @@ def installed_package(tmp_path):
         [tool.setuptools]
         py-modules = ["{MODULE}"]
     '''))
+    site = tmp_path / "site"
     isolation = ["--no-build-isolation"] if _can_build_without_isolation() else []
-    proc = _pip("install", "--no-deps", *isolation, str(package))
+    proc = _pip("install", "--no-deps", "--target", str(site), *isolation, str(package))
     assert proc.returncode == 0, proc.stderr
+    monkeypatch.syspath_prepend(str(site))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(filter(None, [str(site), os.environ.get("PYTHONPATH")])))
     importlib.invalidate_caches()
     try:
         yield package
     finally:
-        _pip("uninstall", "--yes", DIST)
         sys.modules.pop(MODULE, None)
         importlib.invalidate_caches()
 

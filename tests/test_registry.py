@@ -13,12 +13,14 @@ from swebench.runner.run import run
 
 
 def test_builtins_register_through_the_entry_point_group():
+    # Other installed packages may register plugins too (a user's, or a test's own package
+    # installed meanwhile): every built-in, found by its module, comes through the group.
     registry = load_registry()
     assert not registry.broken
     for kind in KINDS:
-        entries = registry.entries(kind)
-        assert entries, kind
-        for entry in entries:
+        builtins = [e for e in registry.entries(kind) if "= swebench.plugins." in e.origin]
+        assert builtins, kind
+        for entry in builtins:
             assert entry.origin.startswith("shallowbench (entry point")
             assert entry.reference and entry.summary
 
