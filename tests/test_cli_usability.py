@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from swebench.cli.main import _commands, build_parser, main
+from swebench.cli.main import COMMANDS, build_parser, main
 from swebench.core.config import RunConfig
 from swebench.core.registry import load_registry
 from swebench.core.version import __version__
@@ -27,7 +27,7 @@ def test_bare_swebench_prints_the_commands_and_exits_0(capsys):
     assert main([]) == 0
     out = capsys.readouterr().out
     assert out.startswith("usage: swebench")
-    assert all(name in out for name, *_ in _commands())
+    assert all(name in out for name, *_ in COMMANDS)
 
 
 @pytest.mark.parametrize("argv, usage, suggestion", [
@@ -57,7 +57,7 @@ def test_every_study_command_takes_the_common_options(command):
     assert args.quiet and args.jobs == 1 and args.results == "r" and args.force and args.no_store
 
 
-@pytest.mark.parametrize("command", [name for name, *_ in _commands()])
+@pytest.mark.parametrize("command", [name for name, *_ in COMMANDS])
 def test_every_command_takes_q(command):
     positional = {"show": ["flux", "hll"], "check": ["flux", "hll"], "rerun": ["results/x/runs/k"]}
     argv = [command, *positional.get(command, ["s.toml"] if command in STUDY_COMMANDS else []), "-q"]

@@ -74,31 +74,40 @@ def _configure_show(p) -> None:
     p.add_argument("name", metavar="NAME")
 
 
-def _commands():
-    """(name, help, configure_parser, command) of every subcommand, in the order of --help."""
-    from swebench.analysis import bench, convergence, speed, stability, tables, talk_figures
-    from swebench.kit import checks
-    from swebench.runner import commands
+# (name, help, module) of every subcommand, in the order of --help. The module defines
+# configure_parser(parser) and the command function; it is imported only when its command is
+# the one run (or for the whole --help), so that a command does not pay for the others'
+# imports (matplotlib, scipy, numba).
+COMMANDS = (
+    ("plugins", "list the registered plugins and the broken ones", None),
+    ("show", "print the documentation of one plugin", None),
+    ("run", "run a study and write its results CSV", "swebench.runner.commands:run"),
+    ("table", "run a study and print the talk's table", "swebench.analysis.tables"),
+    ("stability", "bisect the largest stable CFL of every combination of a study and print the map",
+     "swebench.analysis.stability"),
+    ("figures", "draw the talk's figures (PNG and PDF)", "swebench.analysis.talk_figures"),
+    ("check", "run the conformance battery on one plugin and print its report", "swebench.kit.checks"),
+    ("converge", "run a convergence study and print its table (error and EOC per norm, a mean row)",
+     "swebench.analysis.convergence"),
+    ("rerun", "rerun one stored run from its saved configuration and compare", "swebench.runner.commands:rerun"),
+    ("speed", "time a study's runs one at a time and draw its work-precision plot (error against CPU time)",
+     "swebench.analysis.speed"),
+    ("bench", "benchmark the engine: cost per particle-step, scaling, table wall time (CSV)",
+     "swebench.analysis.bench"),
+)
 
-    return (
-        ("plugins", "list the registered plugins and the broken ones", _configure_plugins, cmd_plugins),
-        ("show", "print the documentation of one plugin", _configure_show, cmd_show),
-        ("run", "run a study and write its results CSV", commands.configure_run, commands.cmd_run),
-        ("table", "run a study and print the talk's table", tables.configure_parser, tables.cmd_table),
-        ("stability", "bisect the largest stable CFL of every combination of a study and print the map",
-         stability.configure_parser, stability.cmd_stability),
-        ("figures", "draw the talk's figures (PNG and PDF)", talk_figures.configure_parser, talk_figures.cmd_figures),
-        ("check", "run the conformance battery on one plugin and print its report",
-         checks.configure_parser, checks.cmd_check),
-        ("converge", "run a convergence study and print its table (error and EOC per norm, a mean row)",
-         convergence.configure_parser, convergence.cmd_converge),
-        ("rerun", "rerun one stored run from its saved configuration and compare",
-         commands.configure_rerun, commands.cmd_rerun),
-        ("speed", "time a study's runs one at a time and draw its work-precision plot (error against CPU time)",
-         speed.configure_parser, speed.cmd_speed),
-        ("bench", "benchmark the engine: cost per particle-step, scaling, table wall time (CSV)",
-         bench.configure_parser, bench.cmd_bench),
-    )
+
+def _command(name: str, module: str | None):
+    """(configure_parser, command function) of a subcommand: ``cmd_<name>`` of its module."""
+    if module is None:
+        return {"plugins": (_configure_plugins, cmd_plugins), "show": (_configure_show, cmd_show)}[name]
+    import importlib
+
+    path, _, suffix = module.partition(":")
+    mod = importlib.import_module(path)
+    if suffix:  # one module with several commands: configure_<x>, cmd_<x>
+        return getattr(mod, f"configure_{suffix}"), getattr(mod, f"cmd_{suffix}")
+    return mod.configure_parser, getattr(mod, f"cmd_{name}")
 
 
 class Parser(argparse.ArgumentParser):
@@ -183,14 +192,19 @@ def _version() -> str:
 STUDY_COMMANDS = ("run", "table", "speed", "converge", "stability")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or with ``only`` of that command alone (the others are
+    listed, unconfigured: enough for the help's list and for suggestions)."""
     parser = Parser(prog="swebench", description="Compare numerical schemes for the 1D shallow-water equations: "
                                                  "list and document plugins, run studies, print the talk's table.",
                     epilog="`swebench` alone prints this help (exit 0); `swebench COMMAND -h` a command's.")
     parser.add_argument("--version", action="version", version=_version())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, help, configure, func in _commands():
+    for name, help, module in COMMANDS:
         p = sub.add_parser(name, help=help, description=help)
+        if only is not None and name != only:
+            continue
+        configure, func = _command(name, module)
         p.add_argument("--plugin", action="append", default=[], metavar="P",
                        help="plugin file (x.py) or module to load; repeatable")
         configure(p)
@@ -214,7 +228,8 @@ def _on_sigterm(signum, frame):
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=_command_named(argv))
     args = parser.parse_args(argv)
     if args.command is None:  # bare `swebench`: what it can do
         parser.print_help()
@@ -243,6 +258,13 @@ def main(argv=None) -> int:
     finally:
         _handle_sigterm(previous)
     return _exit_code(code, OUTCOME, getattr(args, "strict", False))
+
+
+def _command_named(argv) -> str | None:
+    """The subcommand of ``argv`` when it is the first word and a known one; None otherwise
+    (no command, --help, --version, a typo: then every command is configured)."""
+    first = argv[0] if argv else None
+    return first if first in {name for name, _, _ in COMMANDS} else None
 
 
 def _handle_sigterm(handler):
