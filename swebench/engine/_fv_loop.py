@@ -165,15 +165,42 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                 h_n[i] = h[i]
                 q_n[i] = q[i]
         # The time step is chosen once, from the state at the start of the step.
-        amax = state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF)
+        apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
+        primitives(h, q, z, H, X, Wq, C, g, dry_tol)
+        amax = face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF)  # state_fluxes, written out
         dt = cfl * dx / amax if amax > 0.0 else t_end - t
         if t + dt > t_end:
             dt = t_end - t
         for halving in range(MAX_DT_HALVINGS + 1):
             if STAGES == 1:
+                # cell_pass written out: called, its many arrays cost about 100 ns a step
+                # (10 % at N = 100), even with inline="always".
                 lam = dt / dx
-                bad, not_finite, clamped = cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
-                                                     h_new, q_new, h_n, q_n, 1.0)
+                bad = -1
+                not_finite = False
+                clamped = 0
+                for i in range(1, n + 1):
+                    if HYDROSTATIC_RECONSTRUCTION:
+                        # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
+                        s = 0.5 * g * (XF[i] - HF[i - 1])
+                    else:
+                        s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
+                    hn = h[i] - lam * (FH[i] - FH[i - 1])
+                    qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
+                    if not (math.isfinite(hn) and math.isfinite(qn)):
+                        bad = i
+                        not_finite = True
+                        break
+                    if hn < 0.0:
+                        if hn < -depth_tol:
+                            bad = i
+                            break
+                        hn = 0.0
+                        clamped += 1
+                    if DRY and hn <= dry_tol:
+                        qn = 0.0
+                    h_new[i] = hn
+                    q_new[i] = qn
                 boundary_mass = dt * (FH[0] - FH[n])
             else:
                 bad, not_finite, clamped, boundary_mass = runge_kutta_step(

@@ -233,9 +233,76 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             dt = t_end - t
         for halving in range(MAX_DT_HALVINGS + 1):
             if STAGES == 1:
-                bad, not_finite, clamped, outside, excursion = particle_pass(
-                    dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w, g, dry_tol,
-                    depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, 1.0)
+                # particle_pass written out: called, its many arrays cost about 100 ns a step
+                # (10 % at N = 100), even with inline="always".
+                bad = -1
+                not_finite = False
+                clamped = 0
+                outside = 0
+                excursion = 0.0
+                for i in range(real_lo, real_hi):
+                    x_t = X[i]
+                    mass = 0.0
+                    mom = 0.0
+                    mn = 0.0
+                    md = 0.0
+                    ma = 0.0
+                    mb = 0.0
+                    # X-bar is checked against the range of the pair averages X_ij and X~_i first
+                    # (values at hand); the neighbours' X_j are read only when it falls outside.
+                    xlo = x_t
+                    xhi = x_t
+                    if NB_WIDTH > 0:
+                        k0 = (i - real_lo) * NB_WIDTH
+                        k1 = k0 + NB_WIDTH
+                    else:
+                        k0 = nb_ptr[i - real_lo]
+                        k1 = nb_ptr[i - real_lo + 1]
+                    for k in range(k0, k1):
+                        p = i - real_lo + k - k0 if NEAREST_LATTICE else nb_pair[k]
+                        w = nb_w[k]
+                        x_p = m_x[p]
+                        z_p = m_H[p] * (1.0 - x_p)
+                        mass += w * m_h[p]
+                        mom += w * m_q[p]
+                        mn += w * x_p * x_p
+                        md += w * (x_p - x_t)
+                        ma += w * x_p * m_H[p] * z_p
+                        mb += w * z_p
+                        xlo = min(xlo, x_p)
+                        xhi = max(xhi, x_p)
+                    if HX_VARIABLES:
+                        xbar = xbar_average(mn, md, s1[i], sabs[i], x_t)
+                        if xbar < xlo - 1e-12 or xbar > xhi + 1e-12:
+                            xlo = x_t
+                            xhi = x_t
+                            for k in range(k0, k1):
+                                x_j = X[nb_other[k]]
+                                xlo = min(xlo, x_j)
+                                xhi = max(xhi, x_j)
+                            gap = max(xlo - xbar, xbar - xhi)
+                            if gap > 1e-12:
+                                outside += 1
+                                excursion = max(excursion, gap)
+                    else:
+                        xbar = x_t
+                    s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
+                    hn = h[i] - 2.0 * dt * mass
+                    qn = q[i] - 2.0 * dt * mom + dt * s
+                    if not (math.isfinite(hn) and math.isfinite(qn)):
+                        bad = i
+                        not_finite = True
+                        break
+                    if hn < 0.0:
+                        if hn < -depth_tol:
+                            bad = i
+                            break
+                        hn = 0.0
+                        clamped += 1
+                    if DRY and hn <= dry_tol:
+                        qn = 0.0
+                    h_new[i] = hn
+                    q_new[i] = qn
                 boundary_mass = dt * inflow
             else:
                 bad, not_finite, clamped, outside, excursion, boundary_mass = runge_kutta_step(
