@@ -17,7 +17,8 @@ SSP_RK3 = dict(alpha=(0.0, 0.75, 1.0 / 3.0), beta=(1.0, 0.25, 2.0 / 3.0), order=
 @swebench.hookimpl
 def swebench_register(registry):
     registry.add_integrator("euler", **EULER, summary="explicit Euler, one stage (the talk's time stepping)",
-                            reference="the talk (shared/seeds); Euler (1768) Institutionum calculi integralis")
+                            reference="the talk \"A conservative well-balanced hybrid SPH scheme for the shallow-water model\"; "
+                                      "Euler (1768) Institutionum calculi integralis")
     registry.add_integrator("ssp-rk2", **SSP_RK2, reference=SHU_OSHER,
                             summary="two-stage second-order SSP Runge-Kutta (Heun), SSP coefficient 1")
     registry.add_integrator("ssp-rk3", **SSP_RK3, reference=SHU_OSHER,
