@@ -34,10 +34,6 @@ def seconds(value) -> str:
     return "" if math.isnan(value) else f"{value:.2f} s"
 
 
-def plain(value) -> str:
-    return f"{value:.6e}" if isinstance(value, float) else str(value)
-
-
 # -- Markdown and LaTeX ------------------------------------------------------------------------------
 
 def format_value(column: str, value) -> str:
