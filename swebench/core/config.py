@@ -16,7 +16,7 @@ from swebench.core.errors import ConfigError
 LAYOUTS = ("uniform", "jittered")
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
                "xbar_average": "average", "source": "source", "integrator": "integrator",
-               "operator": "operator"}
+               "operator": "operator", "reconstruction": "reconstruction"}
 # Plugin keys every scheme takes, with a default of their own instead of the scheme's.
 RUN_PLUGIN_KEYS = ("integrator",)
 # Keys that only make sense on particles.
@@ -50,6 +50,7 @@ class RunConfig:
     order: int | None = None
     limiter: str | None = None
     operator: str | None = None
+    reconstruction: str | None = None
     seed: int = 0
     compiled: bool = True
     max_steps: int = 50_000_000

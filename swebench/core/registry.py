@@ -1,5 +1,5 @@
 """The plugin registry: what kernels, fluxes, averages, sources, scenes, schemes, time
-integrators and pair operators exist.
+integrators, pair operators and reconstructions exist.
 
 Every plugin, built-in or third-party, is a module that implements the
 ``swebench_register(registry)`` hook (see :mod:`swebench.hookspecs`) and calls the
@@ -27,7 +27,7 @@ import pluggy
 from swebench.core import hookspecs
 from swebench.core.errors import PluginError
 
-KINDS = ("kernel", "flux", "average", "source", "scene", "scheme", "integrator", "operator")
+KINDS = ("kernel", "flux", "average", "source", "scene", "scheme", "integrator", "operator", "reconstruction")
 ENTRY_POINT_GROUP = "swebench.plugins"
 
 # Roles an average plays in the hybrid scheme (spec section 4).
@@ -267,6 +267,23 @@ class Registry:
         props = {"conservative": bool(conservative), "closed": bool(closed), "consistent": bool(consistent),
                  **properties}
         return self._add("operator", name, func, summary, reference, props, func.__doc__)
+
+    def add_reconstruction(self, name, func, *, order, reference, tvd, summary="", **properties) -> Entry:
+        """Register a reconstruction: the limited slope of one variable in a cell or at a particle.
+
+        ``func(a, b) -> s`` from the backward difference a = u_i - u_(i-1) and the forward
+        difference b = u_(i+1) - u_i (plain arithmetic, compiled by the engine); a scheme
+        reconstructs u_i -+ s / 2 at the two faces (cells), or limits the wave strength b by
+        the upwind one a (wave propagation: ``func(a, b) = phi(a / b) b`` for a TVD limiter
+        phi). ``order`` is 1 for no reconstruction (``func`` returns 0) or 2; ``tvd`` declares
+        that s / b lies in Sweby's TVD region (``swebench check reconstruction NAME``).
+        """
+        self._attempt("reconstruction", name)
+        _check_function("reconstruction", name, func, 2)
+        if order not in (1, 2) or isinstance(order, bool):
+            raise PluginError(f"reconstruction {name!r}: order must be 1 (no reconstruction) or 2, got {order!r}")
+        props = {"order": order, "tvd": bool(tvd), **properties}
+        return self._add("reconstruction", name, func, summary, reference, props, func.__doc__)
 
     def _attempt(self, kind: str, name) -> None:
         if isinstance(name, str):

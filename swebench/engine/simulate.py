@@ -55,6 +55,16 @@ def _integrator_flags(config, registry) -> dict:
     return {"STAGES": integrator.stages, "BETA": integrator.beta}
 
 
+def reconstruction_plugins(config, registry) -> tuple[dict, dict]:
+    """The run's reconstruction as the loops take it: the role ``limited_slope`` bound only
+    when it reconstructs (order 2), and the compile-time flag RECONSTRUCT, so that a
+    first-order run compiles the same loop as before reconstructions existed."""
+    name = config.reconstruction or "none"
+    entry = registry.get("reconstruction", name)
+    second_order = entry.properties["order"] > 1
+    return ({"limited_slope": entry.obj} if second_order else {}), {"RECONSTRUCT": second_order}
+
+
 def _stage_arrays(config, registry, size: int) -> list:
     """Where a multi-stage step keeps U^n = (h, q): empty for a one-stage integrator (Euler
     copies nothing)."""

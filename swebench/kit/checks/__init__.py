@@ -30,6 +30,7 @@ from swebench.kit.checks.integrator import integrator_battery
 from swebench.kit.checks.kernel import *  # noqa: F401,F403 (the kernel checks, for the contract tests)
 from swebench.kit.checks.kernel import kernel_battery
 from swebench.kit.checks.operator import operator_battery
+from swebench.kit.checks.reconstruction import reconstruction_battery
 from swebench.kit.checks.report import (FAILED, NOT_DECLARED, PASSED, SKIPPED, Check, Item, Measure, Report,
                                         _evaluate)
 from swebench.kit.checks.scene import scene_battery
@@ -39,7 +40,7 @@ from swebench.kit.checks.source import source_battery
 BATTERIES = {"flux": flux_battery, "kernel": kernel_battery, "average": average_battery,
              "source": source_battery, "scene": scene_battery, "scheme": scheme_battery,
              "integrator": integrator_battery,
-             "operator": operator_battery}
+             "operator": operator_battery, "reconstruction": reconstruction_battery}
 
 
 def check(registry, kind: str, name: str, progress: Callable[[int, int, Check, float], None] | None = None) -> Report:
