@@ -163,3 +163,41 @@ def test_speed_times_one_run_at_a_time_unless_told(tmp_path):
     parser = argparse.ArgumentParser()
     speed.configure_parser(parser)
     assert parser.parse_args(["s.toml"]).jobs == 1 and parser.parse_args(["s.toml", "-j", "2"]).jobs == 2
+
+
+# -- cost at equal error -------------------------------------------------------------------
+
+def test_cost_at_error_interpolates_log_log_and_never_extrapolates():
+    from swebench.analysis.speed import cost_at_error
+
+    # error = 1 / cost^2: the cost at error e is e^(-1/2) exactly on a log-log line.
+    costs = [1.0, 10.0, 100.0]
+    errors = [1.0, 1e-2, 1e-4]
+    assert cost_at_error(costs, errors, 1e-3) == pytest.approx(10 ** 1.5, rel=1e-12)
+    assert cost_at_error(costs, errors, 1e-2) == pytest.approx(10.0, rel=1e-12)
+    assert np.isnan(cost_at_error(costs, errors, 1e-5))  # below the finest run: not reached
+    assert np.isnan(cost_at_error(costs, errors, 2.0))
+
+
+def test_equal_error_table_gives_each_combination_its_cost_relative_to_the_reference():
+    from swebench.analysis.speed import equal_error_table
+    from swebench.core.errors import ConfigError
+
+    rows = []
+    for scene in ("goutal-sf", "goutal-tf"):
+        for n in (100, 200, 400, 800):
+            # The reference costs n, error 1/n; "fast" costs n/10 for the same errors, "slow"
+            # reaches error 1/n at cost 4n.
+            rows.append({"scene": scene, "combination": "pyclaw-fwave order=2", "n": n, "cpu_loop": float(n),
+                         "l1_h": 1.0 / n})
+            rows.append({"scene": scene, "combination": "fast", "n": n, "cpu_loop": n / 10.0, "l1_h": 1.0 / n})
+            rows.append({"scene": scene, "combination": "slow", "n": n, "cpu_loop": 4.0 * n, "l1_h": 1.0 / n})
+    table = pd.DataFrame(rows)
+    equal = equal_error_table(table, "pyclaw")
+    assert list(equal.columns) == ["scene", "reference_n", "l1_h", "reference_cost", "fast", "slow"]
+    assert len(equal) == 8 and set(equal.scene) == {"goutal-sf", "goutal-tf"}
+    assert np.allclose(equal["fast"], 0.1, rtol=1e-12) and np.allclose(equal["slow"], 4.0, rtol=1e-12)
+    with pytest.raises(ConfigError, match="matches 0 combinations"):
+        equal_error_table(table, "clawpack")
+    with pytest.raises(ConfigError, match="matches 2 combinations"):
+        equal_error_table(table, "s")

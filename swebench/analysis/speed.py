@@ -41,13 +41,55 @@ def timed_run(config, registry, jobs: int):
 
 
 def work_precision_table(df: pd.DataFrame) -> pd.DataFrame:
-    """One row per combination and N: cost and errors, the numbers of the work-precision plot."""
+    """One row per scene, combination and N: cost and errors, the numbers of the work-precision plot."""
     ok = df[df["status"] == "ok"].copy()
     keys = varying_keys(df)
     ok["combination"] = [combination_label(row, keys) for row in ok.to_dict("records")]
-    columns = ["combination", "n", "steps", "cpu_loop", "wall_loop", "wall_total", "ns_per_particle_step",
-               "jobs", "l2dx_q", "linf_q", "l2dx_h", "linf_h"]
-    return ok[[c for c in columns if c in ok]].sort_values(["combination", "n"]).reset_index(drop=True)
+    columns = ["scene", "combination", "n", "steps", "cpu_loop", "wall_loop", "wall_total", "ns_per_particle_step",
+               "jobs", "l1_q", "l2dx_q", "linf_q", "l1_h", "l2dx_h", "linf_h"]
+    order = [c for c in ("scene", "combination", "n") if c in ok]
+    return ok[[c for c in columns if c in ok]].sort_values(order).reset_index(drop=True)
+
+
+def cost_at_error(costs, errors, target: float) -> float:
+    """The cost at which a combination's error reaches ``target``: log-log interpolation
+    between its two runs whose errors bracket it (runs ordered by N); NaN where no two
+    consecutive runs bracket it, since an extrapolated cost would be a guess."""
+    for (c0, e0), (c1, e1) in zip(zip(costs, errors), zip(costs[1:], errors[1:])):
+        if not (c0 > 0 and c1 > 0 and e0 > 0 and e1 > 0):
+            continue
+        if min(e0, e1) <= target <= max(e0, e1):
+            if e0 == e1:
+                return float(min(c0, c1))
+            w = math.log(target / e0) / math.log(e1 / e0)
+            return float(math.exp(math.log(c0) + w * math.log(c1 / c0)))
+    return math.nan
+
+
+def equal_error_table(table: pd.DataFrame, reference: str, error: str = "l1_h") -> pd.DataFrame:
+    """Each combination's cost to reach the error of each run of the ``reference``
+    combination, relative to that run's cost (per scene): < 1 is cheaper than the reference
+    at equal error. ``reference`` is a combination label, or a unique part of one."""
+    cost, _ = _cost_column(table)
+    labels = sorted(table["combination"].unique())
+    matches = [label for label in labels if label == reference] or [label for label in labels if reference in label]
+    if len(matches) != 1:
+        from swebench.core.errors import ConfigError
+
+        raise ConfigError(f"--reference {reference!r} matches {len(matches)} combinations "
+                          f"({', '.join(matches) or 'none'}); combinations: {', '.join(labels)}")
+    rows = []
+    scenes = table.groupby("scene", sort=True) if "scene" in table else [("", table)]
+    for scene, runs in scenes:
+        ref = runs[runs["combination"] == matches[0]].sort_values("n")
+        for _, r in ref.iterrows():
+            row = {"scene": scene, "reference_n": int(r["n"]), error: float(r[error]), "reference_cost": float(r[cost])}
+            for label, group in runs[runs["combination"] != matches[0]].groupby("combination", sort=True):
+                group = group.sort_values("n")
+                at = cost_at_error(list(group[cost]), list(group[error]), float(r[error]))
+                row[label] = at / float(r[cost]) if r[cost] > 0 else math.nan
+            rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def _cost_column(table: pd.DataFrame) -> tuple[str, str]:
@@ -119,6 +161,11 @@ def configure_parser(p) -> None:
                             jobs_help="runs timed at once (default 1: timings compared in a figure are taken "
                                       "without contention; the number is recorded in every row)")
     p.add_argument("--figures", default="figures", help="folder of the figures (default figures/)")
+    p.add_argument("--reference", metavar="COMBINATION",
+                   help="also print each combination's cost at the error of each run of this combination "
+                        "(a label of the table, or a unique part of one), relative to its cost")
+    p.add_argument("--error", default="l1_h", choices=("l1_h", "l2dx_h", "linf_h", "l1_q", "l2dx_q", "linf_q"),
+                   help="the error --reference compares at (default l1_h)")
 
 
 def cmd_speed(args) -> int:
@@ -129,8 +176,21 @@ def cmd_speed(args) -> int:
     runs = write_csv(df, results / "runs.csv")
     table = work_precision_table(df)
     write_csv(table, results / "work_precision.csv")
-    figures = work_precision_figure(table, Path(args.figures) / study.name / "work_precision",
-                                    study.description or study.name)
+    figures = []
+    scenes = sorted(table["scene"].unique()) if "scene" in table else []
+    # One figure per scene: errors of different scenes on one axis compare nothing.
+    for scene in scenes if len(scenes) > 1 else [None]:
+        part = table if scene is None else table[table["scene"] == scene]
+        stem = "work_precision" if scene is None else f"work_precision_{scene}"
+        title = study.description or study.name
+        figures += work_precision_figure(part, Path(args.figures) / study.name / stem,
+                                         title if scene is None else f"{title}: {scene}")
     print(to_markdown(table, formats={"n": integer, "steps": integer, "jobs": integer}))
+    if args.reference:
+        equal = equal_error_table(table, args.reference, args.error)
+        write_csv(equal, results / "equal_error.csv")
+        print(f"\ncost at equal {args.error} relative to {args.reference!r} (< 1: cheaper; empty: the error "
+              "is not bracketed by two runs of the combination)")
+        print(to_markdown(equal, formats={"reference_n": integer}))
     print(f"runs: {runs}\ntable: {results / 'work_precision.csv'}\nfigures: {', '.join(map(str, figures))}")
     return 0

@@ -11,8 +11,8 @@ import math
 import pandas as pd
 
 # The plugin choices that tell two runs of a study apart (N aside).
-COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "layout",
-                    "jitter", "cfl", "order", "limiter")
+COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "operator",
+                    "layout", "jitter", "reconstruction", "integrator", "cfl", "order", "limiter")
 # Every run choice that can tell two runs apart, N and the scene aside (t_end follows from
 # the scene; a row's "steps" is the count taken, not asked).
 CHOICE_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
