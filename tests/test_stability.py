@@ -181,3 +181,12 @@ def test_rows_are_stored_and_not_computed_again(registry, tmp_path, monkeypatch)
     forced = stability.stability_map(study, registry, store=tmp_path / "rows", force=True)
     assert len(forced) == 5 and forced["reason_045"].str.startswith("error: AssertionError").all()
     assert forced["max_stable_cfl"].isna().all()
+
+
+def test_the_perturbed_run_takes_the_runs_datum(registry):
+    """A datum changes the (H, X) schemes' results by far more than the 1e-8 perturbation:
+    a perturbed run without it would make every raised combination look unstable."""
+    combination = dict(scene="goutal-tf", n=50, flux="hll", steps=200, datum=0.5, **FV)
+    row = stability.stability_of(combination, registry)
+    assert row["amplification_045"] < stability.AMPLIFICATION_TOL
+    assert row["max_stable_cfl"] >= 0.45

@@ -242,6 +242,8 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
     ``cfl`` is ignored)."""
     from swebench.runner.combinations import combination_of
 
+    from swebench.runner.run import raised_by
+
     if run_fn is None:
         from swebench.runner.run import run as run_fn
     # A halved time step already means unstable: stop there instead of crawling on.
@@ -251,7 +253,8 @@ def stability_of(combination, registry, run_fn: Callable | None = None) -> dict:
     cache: dict[float, object] = {}
     t_ref = resolved.t_end or scene.t_end
     q_ref = q_scale(scene, config.n, t_ref)
-    shaken = perturbed_scene(scene, q_ref)
+    # The perturbed run calls the scheme itself, so it gets the run's datum here, as run() does.
+    shaken = perturbed_scene(raised_by(scene, resolved.datum) if resolved.datum else scene, q_ref)
 
     def limited(cfl: float):
         if config.steps is not None:
