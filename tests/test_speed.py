@@ -51,6 +51,10 @@ def test_bench_prints_comparable_csv():
     ratios = costs[costs.h_ratio.notna()].sort_values("h_ratio")
     assert list(np.round(ratios.pairs_per_particle.astype(float))) == [1, 2, 3, 5]
     assert float(df[df.benchmark == "table_warm"].wall_s.iloc[0]) > 0
+    # Progress on stderr, one line per measurement, the CSV alone on stdout.
+    progress = [line for line in out.stderr.splitlines() if line.startswith("bench: ")]
+    assert len(progress) == len(df)
+    assert progress[0].startswith("bench: fused_reference hand-fused hydrostatic-upwind n=50 ")
 
 
 def test_speed_study_writes_table_and_figures(tmp_path):

@@ -161,27 +161,47 @@ def peer_comparison(registry, n: int = 200) -> list[dict]:
     return rows
 
 
+def progress_line(row: dict) -> str:
+    """One measurement as the progress line of ``swebench bench`` says it."""
+    parts = [row["benchmark"], str(row.get("scheme", "")), f"n={row.get('n', '')}"]
+    if row.get("h_ratio", ""):
+        parts.append(f"h/dx={row['h_ratio']}")
+    ns, wall = row.get("ns_per_particle_step", ""), row.get("wall_s", "")
+    if isinstance(ns, (int, float)):
+        parts.append(f"{ns:.4g} ns per particle-step")
+    elif isinstance(wall, (int, float)):
+        parts.append(f"{wall:.4g} s")
+    return " ".join(parts)
+
+
 def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios=(1.0, 1.5, 2.0, 3.0),
                    study_path: Path | None = None, jobs: int | None = None, cold: bool = True,
                    budget: float = 2e7, pyclaw: bool = False) -> pd.DataFrame:
     """The benchmark table: step costs per scheme and N, against the fused loop, per h/dx,
     and the paper table's wall time (warm, and cold if asked)."""
     rows = []
+
+    def add(*measured):
+        # A line per measurement on stderr: the whole table takes minutes, the CSV goes to stdout.
+        for row in measured:
+            rows.append(row)
+            print(f"bench: {progress_line(row)}", file=sys.stderr, flush=True)
+
     for n in sizes:
         for scheme in ("hydrostatic-upwind", "sph-wb"):
-            rows.append(fused_reference_cost(n, budget, scheme=scheme))
-            rows.append(step_cost(registry, scheme, n, budget=budget))
+            add(fused_reference_cost(n, budget, scheme=scheme))
+            add(step_cost(registry, scheme, n, budget=budget))
         for scheme in OTHER_SCHEMES:  # no hand-fused loop of their own: ratio to the fused FV loop only
-            rows.append(step_cost(registry, scheme, n, budget=budget))
+            add(step_cost(registry, scheme, n, budget=budget))
     for ratio in neighbour_ratios:
-        rows.append(step_cost(registry, "sph-wb", 200, h_ratio=ratio, budget=budget))
+        add(step_cost(registry, "sph-wb", 200, h_ratio=ratio, budget=budget))
     if pyclaw:
-        rows += peer_comparison(registry)
+        add(*peer_comparison(registry))
     if study_path is not None:
         jobs = jobs or os.cpu_count() or 1
-        rows.append(table_wall_time(study_path, jobs, cold=False))
+        add(table_wall_time(study_path, jobs, cold=False))
         if cold:
-            rows.append(table_wall_time(study_path, jobs, cold=True))
+            add(table_wall_time(study_path, jobs, cold=True))
     df = pd.DataFrame(rows)
     fused = {(r.scheme, r.n): r.ns_per_particle_step for r in df[df.benchmark == "fused_reference"].itertuples()}
     fv_floor = FUSED_FOR["hydrostatic-upwind"]
