@@ -171,14 +171,20 @@ def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     offsets = np.arange(left.size) - np.repeat(np.cumsum(np.maximum(counts, 0)) - np.maximum(counts, 0), np.maximum(counts, 0))
     right = left + 1 + offsets
     keep = ~(ghost[left] & ghost[right])
-    geometry = PairGeometry.between(ghosted.positions, left[keep].astype(np.int64), right[keep].astype(np.int64))
+    return kernel_pairs(ghosted.positions, ghosted.volume, left[keep].astype(np.int64), right[keep].astype(np.int64),
+                        dkernel)
+
+
+def kernel_pairs(positions, volume, left, right, dkernel) -> Pairs:
+    """The pairs (left[p], right[p]) where dW/dr != 0, with their geometry and coefficients
+    c_left = w_R grad_L W_LR . n_LR, c_right = w_L grad_R W_RL . n_RL (any dimension)."""
+    geometry = PairGeometry.between(positions, left, right)
     dw_dr = dkernel(geometry.distance)
     keep = dw_dr != 0.0
     geometry = geometry.select(keep)
     # grad_L W_LR . n_LR, which is also grad_R W_RL . n_RL (both vectors flip).
     along = along_normal(kernel_gradient(dw_dr[keep], geometry.normal), geometry.normal)
-    vol = ghosted.volume
-    return Pairs(geometry, vol[geometry.right] * along, vol[geometry.left] * along)
+    return Pairs(geometry, volume[geometry.right] * along, volume[geometry.left] * along)
 
 
 def check_flux_direction(pairs: Pairs) -> None:
