@@ -1,6 +1,7 @@
-"""The battery of SPH kernels: normalisation per dimension, the derivative's moments and
-finite differences, support, monotonicity, compiled against Python; then the first moment
-on a lattice and a dam-break convergence run with the hybrid scheme at h = Δx."""
+"""The battery of SPH kernels: normalisation per dimension, the derivative's moments (the
+first moment in every declared dimension) and finite differences, support, monotonicity,
+compiled against Python; then the first moment on a lattice and a dam-break convergence run
+with the hybrid scheme at h = Δx."""
 
 from __future__ import annotations
 
@@ -68,6 +69,17 @@ def kernel_first_moment(k) -> Measure:
     """int r W' dr = -1 in 1D (tol 1e-10): the SPH gradient of x is 1."""
     first_moment = 2.0 * radial_quad(lambda r: r * kernel_dw(k, r, H), k, H)  # r W'(r) is even
     return Measure(abs(first_moment + 1.0), abs(first_moment + 1.0) < 1e-10, "< 1e-10")
+
+
+def kernel_first_moment_nd(k, d) -> Measure:
+    """int x_k dW/dx_k dV = -1 in dimension d >= 2 (tol 1e-10): the SPH gradient of x_k is e_k.
+
+    With W_d(r) = C_d / h^d theta(r / h), dW/dr = C_d / h^(d+1) dtheta and the radial
+    integral (S_d / d) int r^d dW/dr dr (integration by parts: -int W dV = -1), so it checks
+    C_d against dtheta, independently of the normalisation check on theta."""
+    c = k.normalisation[d] / H ** (d + 1)
+    moment = SPHERE[d] / d * radial_quad(lambda r: r**d * c * k.dtheta(r / H), k, H)
+    return Measure(abs(moment + 1.0), abs(moment + 1.0) < 1e-10, "< 1e-10")
 
 
 def kernel_derivative_vs_fd(k) -> Measure:
@@ -188,6 +200,9 @@ def kernel_battery(entry, registry) -> Iterator[Item]:
     yield Item("derivative-zero-mean", True, lambda: kernel_derivative_zero_mean(k))
     yield Item("derivative-integral", True, lambda: kernel_derivative_integral(k))
     yield Item("derivative-first-moment", True, lambda: kernel_first_moment(k))
+    for d in sorted(k.normalisation):
+        if d > 1:  # the 1D check above is kept as it was
+            yield Item(f"derivative-first-moment-{d}D", True, lambda d=d: kernel_first_moment_nd(k, d))
     yield Item("derivative-vs-fd", True, lambda: kernel_derivative_vs_fd(k))
     yield Item("support", True, lambda: kernel_support(k))
     yield Item("monotone", True, lambda: kernel_monotone(k))

@@ -1,6 +1,7 @@
 """The battery of pair operators: antisymmetry, closure, linear consistency and positivity of
-the faces on a lattice and on a ±30 % jittered set, the cost of building one for 10^5
-particles, and the lake at rest and conservation with the hybrid scheme."""
+the faces on a lattice and on a ±30 % jittered set (and, measured, on a 2D jittered set), the
+cost of building one for 10^5 particles, and the lake at rest and conservation with the
+hybrid scheme."""
 
 from __future__ import annotations
 
@@ -9,9 +10,12 @@ from typing import Iterator
 
 import numpy as np
 
+from swebench.core.geometry import Domain
+from swebench.engine import particles2d
 from swebench.engine.particles import apply_operator, build_pairs, lattice, operator_defects, with_ghosts
 from swebench.engine.simulate import kernel_derivative
 from swebench.kit.checks.report import JITTERED, LAKES, REFERENCE_SCHEMES, Item, Measure, _at_most
+from swebench.kit.checks.kernel import _once
 from swebench.kit.checks.runs import _bind, lake_at_rest, mass_conservation
 
 #: The particle sets the operator is measured on: the dam break's interval, cubic spline, h = 1.5 dx.
@@ -84,6 +88,42 @@ def build_cost(registry, operator, n=COST_N) -> Measure:
     return Measure(seconds, True, "a measurement", f"{n} particles")
 
 
+#: The 2D set of the battery: ±30 % jittered square lattice, 12 x 7 particles in a walled box.
+SET_2D = {"domain": ((0.0, 0.0), (1.0, 0.6)), "edges": dict(left="wall", right="wall", bottom="wall", top="wall"),
+          "n": 12, "layout": "square", "jitter": 0.3, "seed": 1}
+LABEL_2D = "2D jittered 30 %"
+
+
+def operator_pairs_2d(registry, operator, kernel=KERNEL, h_ratio=H_RATIO):
+    """(ghosted set, SPH pairs, the operator's pairs) on the battery's 2D set (SET_2D)."""
+    spec = dict(SET_2D)
+    domain = Domain(*spec.pop("domain"))
+    ghosted, raw, _ = particles2d.setup(domain, spec.pop("edges"), spec.pop("n"), registry.get("kernel", kernel).obj,
+                                        h_ratio, name=kernel, **spec)
+    return ghosted, raw, apply_operator(operator, raw, ghosted, periodic=False)
+
+
+def _measures_2d(registry, operator) -> dict:
+    """Antisymmetry, closure, consistency and positivity of the operator on the 2D set."""
+    ghosted, raw, pairs = operator_pairs_2d(registry, operator)
+    at_left, at_right = _faces(ghosted, pairs)
+    gap = float(np.max(np.abs(at_left - at_right) / np.maximum(np.abs(at_left), 1e-300)))
+    closure, consistency = operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right,
+                                            _real(ghosted))
+    ratio = float(np.min(np.minimum(at_left, at_right) / _faces(ghosted, raw)[0]))
+    return {"antisymmetry": _at_most(gap, ANTISYMMETRY_TOL), "closure": _at_most(closure, DEFECT_TOL),
+            "consistency": _at_most(consistency, DEFECT_TOL),
+            "positive faces": Measure(ratio, ratio >= 0.0, ">= 0")}
+
+
+def operator_battery_2d(entry, registry) -> Iterator[Item]:
+    """The set's properties in 2D (engine/particles2d.py): measurements, not yet contracts,
+    while the engine runs in 1D (``renormalised`` divides by a scalar B_i, not consistent in 2D)."""
+    measures = _once(lambda: _measures_2d(registry, entry.obj))
+    for what in ("antisymmetry", "closure", "consistency", "positive faces"):
+        yield Item(f"{what}[{LABEL_2D}]", False, lambda what=what: measures()[what])
+
+
 def operator_battery(entry, registry) -> Iterator[Item]:
     props, op = entry.properties, entry.obj
     for label, layout in LAYOUTS.items():
@@ -95,6 +135,7 @@ def operator_battery(entry, registry) -> Iterator[Item]:
                    lambda layout=layout: defect(registry, op, 1, **layout))
         yield Item(f"positive faces[{label}]", bool(props.get("positive")),
                    lambda layout=layout: positivity(registry, op, **layout))
+    yield from operator_battery_2d(entry, registry)
     yield Item(f"build cost[{COST_N} particles]", False, lambda: build_cost(registry, op))
     scheme = REFERENCE_SCHEMES["particles"]
     for lake in LAKES:  # the X-bar average and the source take the operator's coefficients
