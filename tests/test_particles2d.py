@@ -355,8 +355,8 @@ def test_bad_input_is_one_clear_error(call, message):
 def test_the_set_up_of_a_million_particles_takes_at_most_ten_cpu_seconds():
     """Square lattice, 1000 x 1000 in the unit square, walls, cubic spline at h = 1.5 Δx:
     set + ghosts + tree + pairs in <= 10 s of process CPU time (shared machine: the lead
-    re-measures), every real Shepard sum within 5e-3 of 1 is not re-checked here (too slow
-    in Python); the pair count is the lattice's 28 neighbours per particle."""
+    re-measures); 12 pairs per particle (24 lattice neighbours closer than 3 Δx) and a few
+    more with the ghosts."""
     unit = Domain((0.0, 0.0), (1.0, 1.0))
     start = time.process_time()
     ghosted, pairs, h = p2.setup(unit, WALLS, 1000, KERNEL, H_RATIO, name="cubic-spline")
@@ -364,5 +364,5 @@ def test_the_set_up_of_a_million_particles_takes_at_most_ten_cpu_seconds():
     memory = sum(a.nbytes for a in (ghosted.positions, ghosted.volume, pairs.left, pairs.right, pairs.c_left,
                                     pairs.c_right, pairs.geometry.distance, pairs.geometry.normal))
     print(f"\n2D set-up, 10^6 particles: {seconds:.2f} s CPU, {pairs.left.size} pairs, {memory / 2**20:.0f} MiB")
-    assert ghosted.real.stop == 10**6 and abs(pairs.left.size / 1e6 - 14.0) < 0.3
+    assert ghosted.real.stop == 10**6 and abs(pairs.left.size / 1e6 - 12.0) < 0.1
     assert seconds <= 10.0

@@ -527,9 +527,9 @@ def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) 
     pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray")
     left, right = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
     keep = ~(is_ghost[left] & is_ghost[right])
-    left, right = left[keep], right[keep]
-    order = np.argsort(left * positions.shape[0] + right)
-    return left[order], right[order]
+    n = positions.shape[0]
+    key = np.sort(left[keep] * n + right[keep])  # one sort of one key: cheaper than argsort and two gathers
+    return key // n, key % n
 
 
 def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
