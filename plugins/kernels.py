@@ -19,6 +19,8 @@ def cubic_theta(q):
     Monaghan & Lattanzio 1985, A&A 149, 135; Monaghan 1992, ARA&A 30, 543.
     The factor 4 (the talk's form) makes C_1 = 1/6; C_2 = 5/(14 pi), C_3 = 1/(4 pi), i.e. the
     textbook 2/3, 10/(7 pi), 1/pi divided by 4.
+    2D: int_0^1 (4 - 6q^2 + 3q^3) q dq + int_1^2 (2 - q)^3 q dq = 11/10 + 3/10 = 7/5, so
+    2 pi C_2 7/5 = 1 gives C_2 = 5/(14 pi): Monaghan 1992's 10/(7 pi) for 1/4 of theta.
     """
     if q < 1.0:
         return 4.0 - 6.0 * q * q + 3.0 * q * q * q
@@ -46,6 +48,9 @@ def wendland_talk_theta(q):
     Wendland 1995, Adv. Comput. Math. 4, 389 (psi_{3,1}, rescaled to support 2).
     It is positive definite in 1D too, but it is not the minimal-degree 1D C2 function
     (that is "wendland-c2-1d"). C_1 = 3/64, C_2 = 7/(64 pi), C_3 = 21/(256 pi).
+    2D: with s = 2 - q, int_0^2 s^4 (10 - 9s + 2s^2) ds = 64 - 96 + 256/7 = 32/7, so
+    C_2 = 7/(64 pi): Dehnen & Aly 2012 give 7/pi for (1 - r)^4 (1 + 4r) on the unit
+    support, and theta(q) = 16 (1 - q/2)^4 (1 + 4 q/2) on support 2, i.e. 7/(4 pi) / 16.
     """
     if q < 2.0:
         s = 2.0 - q
@@ -67,8 +72,10 @@ def wendland_c2_1d_theta(q):
     """Standard 1D Wendland C2 profile (1 - q/2)^3 (1 + 3q/2), q < 2 (support 2h), C_1 = 5/8.
 
     Wendland 1995, Adv. Comput. Math. 4, 389 (psi_{2,1}); Dehnen & Aly 2012, MNRAS 425, 1068.
-    Only the 1D constant is declared: psi_{2,1} is not positive definite in 2D or 3D, so it
-    is not a 2D/3D kernel even though its integral there is finite.
+    Only the 1D constant is declared: psi_{2,1} is not positive definite in 2D or 3D (Wendland
+    1995: psi_{l,k} is positive definite on R^d for l >= floor(d/2) + k + 1, i.e. l >= 3 in
+    2D), so it is not a 2D/3D kernel even though its integral there is finite (it would be
+    C_2 = 5/(4 pi)); 2D particle set-ups refuse it with a ConfigError.
     """
     if q < 2.0:
         s = 1.0 - 0.5 * q
@@ -92,6 +99,8 @@ def quintic_theta(q):
     Schoenberg 1946, Q. Appl. Math. 4, 45; Morris 1996, PhD thesis, Monash University;
     Morris, Fox & Zhu 1997, J. Comput. Phys. 136, 214.
     C_1 = 1/120, C_2 = 7/(478 pi), C_3 = 1/(120 pi) (the 3/(359 pi) sometimes quoted is wrong).
+    2D: int_0^a (a - q)^5 q dq = a^7 / 42, so int theta q dq = (3^7 - 6 2^7 + 15) / 42 = 239/7
+    and C_2 = 7/(478 pi), as in Morris, Fox & Zhu 1997.
     """
     if q >= 3.0:
         return 0.0
@@ -135,6 +144,8 @@ def gaussian_theta(q):
     Hydrodynamics, World Scientific. The shift makes theta continuous at q = 3 (the slope
     still jumps by 6 exp(-9) there, so the kernel is only C0); the constants are those of the
     shifted, truncated profile, so the integral is exactly 1 in every dimension.
+    2D: 2 pi int_0^3 (exp(-q^2) - exp(-9)) q dq = pi (1 - 10 exp(-9)), so C_2 = 1 / that
+    (1/pi untruncated, as in Liu & Liu 2003).
     """
     if q < 3.0:
         return math.exp(-q * q) - _GAUSS_SHIFT
