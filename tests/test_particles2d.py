@@ -73,6 +73,14 @@ def test_lattice_volumes_are_the_cells_of_the_lattice():
     assert np.ptp(clipped.volume) > 0.1 * clipped.volume.mean()
 
 
+def test_jitter_is_reproducible_and_bounded():
+    """The same seed gives the same set; each coordinate moves by at most jitter * Δx."""
+    lattice = p2.square_lattice(((0.0, 0.0), (1.0, 0.6)), 16)
+    first, again, other = (p2.lattice(BOX, 16, "square", 0.3, seed=s) for s in (4, 4, 5))
+    assert np.array_equal(first.positions, again.positions) and not np.array_equal(first.positions, other.positions)
+    assert np.abs(first.positions - lattice.positions).max() <= 0.3 * lattice.spacing
+
+
 def test_box_volumes_agree_with_clipping_each_cell():
     """Two algorithms: mirror images in a band (vectorised) and each cell clipped to the box
     (Sutherland-Hodgman) give the same areas to 1e-12 on a ±30 % jittered set."""
@@ -332,6 +340,8 @@ def test_the_operator_battery_measures_a_2d_set():
 
 @pytest.mark.parametrize("call, message", [
     (lambda: p2.square_lattice(Domain((0.0,), (1.0,)), 8), "2D domain"),
+    (lambda: p2.square_lattice(((0.0, 0.0), (1.0, -1.0)), 8), "lower < upper on axis y"),
+    (lambda: p2.square_lattice(3.0, 8), r"a box \(lower, upper\)"),
     (lambda: p2.square_lattice(BOX, 1), "integer >= 2"),
     (lambda: p2.lattice(BOX, 8, "triangular"), "allowed: square, hexagonal"),
     (lambda: p2.lattice(BOX, 8, "square", 0.6), r"\[0, 0.5\)"),

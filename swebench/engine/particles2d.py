@@ -46,7 +46,13 @@ VERTEX_SLACK = 1e-9
 
 def box_of(domain) -> Domain:
     """The domain as a 2D box, or a ConfigError saying what it is."""
-    domain = Domain.of(domain) if not isinstance(domain, Domain) else domain
+    if not isinstance(domain, Domain):
+        try:
+            lower, upper = domain
+            domain = Domain(tuple(lower), tuple(upper))
+        except (TypeError, ValueError):
+            raise ConfigError(f"2D particles need a box (lower, upper) = ((x0, y0), (x1, y1)) or a Domain, "
+                              f"got {domain!r}") from None
     if domain.dimension != 2:
         raise ConfigError(f"2D particles need a 2D domain (a box lower = (x0, y0), upper = (x1, y1)); "
                           f"got {domain}, which has {domain.dimension} axis/axes")
