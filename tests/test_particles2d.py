@@ -50,7 +50,8 @@ def set_up(edges, layout="square", jitter=0.0, n=12, seed=1):
 
 # -- volumes -----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("periodic", [(False, False), (True, True), (False, True)], ids=["clipped", "periodic", "mixed"])
+@pytest.mark.parametrize("periodic", [(False, False), (True, True), (False, True)],
+                         ids=["clipped", "periodic", "mixed"])
 @pytest.mark.parametrize("layout, jitter", SETS, ids=[f"{l}-{j}" for l, j in SETS])
 def test_volumes_add_up_to_the_area(layout, jitter, periodic):
     """Σ ω_i = area to 1e-12 (relative), every volume positive, every particle inside."""

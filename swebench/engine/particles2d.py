@@ -151,7 +151,7 @@ def hexagonal_positions(domain: Domain, n: int) -> tuple[np.ndarray, float]:
     along, other = _long_axis(domain.extent)
     dx = domain.extent[along] / n
     # An even number of rows, so that a shift by the box's height maps the lattice to itself.
-    m = max(2, 2 * round(domain.extent[other] / (dx * math.sqrt(3.0)) ))
+    m = max(2, 2 * round(domain.extent[other] / (dx * math.sqrt(3.0))))
     dy = domain.extent[other] / m
     i, j = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
     u = domain.lower[along] + (i + 0.25 + 0.5 * (j % 2)) * dx
