@@ -173,8 +173,8 @@ def test_a_wall_and_a_periodic_edge_compose_at_their_corner():
 @pytest.mark.parametrize("layout, jitter", [("square", 0.0), ("square", 0.3), ("hexagonal", 0.0)])
 def test_every_real_support_is_complete_with_ghosts(edges, layout, jitter):
     """Shepard sums Σ_j ω_j W_ij (j = i included) at every real particle, h = 1.5 Δx: within
-    5e-3 of 1 on the square lattice, 2e-2 on the hexagonal one (irregular next to a mirrored
-    edge: measured 1.7e-2 with walls, 1.6e-3 periodic), 0.1 at ±30 % (measured 0.06)."""
+    5e-3 of 1 on the square lattice (measured 3.3e-3), 2e-2 on the hexagonal one (irregular
+    next to a mirrored edge: 1.9e-2 with walls, 2.4e-3 periodic), 0.1 at ±30 % (0.05-0.07)."""
     ghosted, pairs, h = set_up(edges, layout, jitter)
     sums = p2.shepard_sums(ghosted, pairs, KERNEL, h)[ghosted.real]
     tolerance = {("square", 0.0): 5e-3, ("hexagonal", 0.0): 2e-2}.get((layout, jitter), 0.1)
