@@ -194,22 +194,26 @@ def test_without_ghosts_the_boundary_supports_are_cut():
     assert sums.min() < 0.6 and np.sort(sums)[4] < 0.8
 
 
-@pytest.mark.parametrize("edges", [WALLS, PERIODIC], ids=["walls", "periodic"])
+@pytest.mark.parametrize("edges", [WALLS, PERIODIC, MIXED], ids=["walls", "periodic", "mixed"])
 def test_a_pair_and_its_image_across_the_boundary_are_one_face(edges):
-    """faces() groups each real-ghost pair with its image (same real particles, same distance):
-    two pairs per face, one where a particle meets its own mirror image."""
+    """faces() groups each real-ghost pair (i, T k) with its image (T^-1 i, k): same real
+    particles, same distance, two pairs per face; one pair where a particle meets its own
+    image through a mirror or a point reflection (T = T^-1, a shift has no such pair)."""
     ghosted, pairs, _ = set_up(edges, "square", 0.3)
     face = faces(ghosted, pairs, periodic=False)
     identity = np.arange(ghosted.positions.shape[0])
     identity[ghosted.ghost] = ghosted.mirror
+    code = np.full(ghosted.positions.shape[0], -1)
+    code[ghosted.ghost] = ghosted.side
+    involution = np.all(np.stack((code % 4, code // 4)) < 3, axis=0)  # no axis shifted (code 3)
     crossing = np.nonzero(ghosted.is_ghost[pairs.left] | ghosted.is_ghost[pairs.right])[0]
     for f in np.unique(face[crossing]):
         members = np.nonzero(face == f)[0]
         ends = {frozenset((identity[pairs.left[p]], identity[pairs.right[p]])) for p in members}
         assert len(ends) == 1
-        distance = pairs.geometry.distance[members]
-        assert np.ptp(distance) <= 1e-14
-        self_image = len(next(iter(ends))) == 1 and edges is WALLS
+        assert np.ptp(pairs.geometry.distance[members]) <= 1e-14
+        ghost = np.maximum(pairs.left[members[0]], pairs.right[members[0]])  # ghosts come after real ones
+        self_image = len(next(iter(ends))) == 1 and involution[ghost]
         assert members.size == (1 if self_image else 2)
 
 
