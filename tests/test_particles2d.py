@@ -20,6 +20,7 @@ from swebench.core.geometry import Domain
 from swebench.core.registry import load_registry
 from swebench.engine import particles2d as p2
 from swebench.engine.particles import apply_operator, faces, kernel_pairs, operator_defects
+from swebench.engine.simulate import max_rss_mb
 from swebench.kit import checks
 from swebench.kit.checks.operator import operator_battery_2d
 
@@ -72,6 +73,16 @@ def test_lattice_volumes_are_the_cells_of_the_lattice():
     assert rows % 2 == 0 and np.allclose(hexagonal.volume, 0.6 / 16 / rows, rtol=1e-12, atol=0.0)
     clipped = p2.hexagonal_lattice(BOX, 16)
     assert np.ptp(clipped.volume) > 0.1 * clipped.volume.mean()
+
+
+@pytest.mark.parametrize("layout", ["square", "hexagonal"])
+def test_n_counts_along_the_longest_side(layout):
+    """A tall box gets the wide box's lattice with x and y swapped (volumes to round-off: the
+    Delaunay triangulation of the swapped points is computed anew)."""
+    wide = p2.lattice(BOX, 12, layout)
+    tall = p2.lattice(Domain((0.0, 0.0), (0.6, 1.0)), 12, layout)
+    assert np.array_equal(tall.positions, wide.positions[:, ::-1])
+    assert np.allclose(tall.volume, wide.volume, rtol=1e-12, atol=0.0)
 
 
 def test_jitter_is_reproducible_and_bounded():
@@ -378,6 +389,7 @@ def test_the_set_up_of_a_million_particles_takes_at_most_ten_cpu_seconds():
     seconds = time.process_time() - start
     memory = sum(a.nbytes for a in (ghosted.positions, ghosted.volume, pairs.left, pairs.right, pairs.c_left,
                                     pairs.c_right, pairs.geometry.distance, pairs.geometry.normal))
-    print(f"\n2D set-up, 10^6 particles: {seconds:.2f} s CPU, {pairs.left.size} pairs, {memory / 2**20:.0f} MiB")
+    print(f"\n2D set-up, 10^6 particles: {seconds:.2f} s CPU, {pairs.left.size} pairs, {memory / 2**20:.0f} MiB "
+          f"of arrays, peak RSS {max_rss_mb():.0f} MiB")
     assert ghosted.real.stop == 10**6 and abs(pairs.left.size / 1e6 - 12.0) < 0.1
     assert seconds <= 10.0
