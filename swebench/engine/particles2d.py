@@ -26,6 +26,7 @@ from scipy.spatial import Delaunay, cKDTree
 from swebench.core.errors import ConfigError
 from swebench.core.geometry import Domain
 from swebench.core.scene import BOUNDARY_KINDS
+from swebench.engine import simulate
 from swebench.engine.particles import Pairs, ParticleSet, kernel_pairs
 
 #: The edges of a box, in the order of their codes: x = lower, x = upper, y = lower, y = upper.
@@ -518,12 +519,10 @@ def ghost_momentum(ghosted: GhostedSet, momentum: np.ndarray) -> np.ndarray:
 def kernel_derivative(kernel, h: float, name: str = "kernel"):
     """dW/dr of the kernel in 2D (C_2 / h^3 dtheta(r / h)), vectorised and compiled, or a
     ConfigError if the kernel declares no 2D normalisation."""
-    from swebench.engine.simulate import kernel_derivative as derivative
-
     if 2 not in kernel.normalisation:
         raise ConfigError(f"kernel {name!r} declares no 2D normalisation (only for d = "
                           f"{', '.join(map(str, sorted(kernel.normalisation)))}); choose a 2D kernel")
-    return derivative(kernel, h, 2, True)
+    return simulate.kernel_derivative(kernel, h, 2, True)
 
 
 def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
