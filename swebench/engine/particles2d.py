@@ -247,14 +247,15 @@ def _voronoi_cells(points: np.ndarray):
     cross = ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]
     orientation = np.sign(cross)
     corners, centres, areas = [], [], []
-    for k in range(3):  # corner p = tri[:, k], next q, previous r (in the stored order)
-        p, q, r = (points[tri[:, (k + s) % 3]] for s in range(3))
-        bq, cr = q - p, r - p
-        d = 2.0 * (bq[:, 0] * cr[:, 1] - bq[:, 1] * cr[:, 0])
-        nb, nc = np.einsum("ij,ij->i", bq, bq), np.einsum("ij,ij->i", cr, cr)
-        u = np.stack(((cr[:, 1] * nb - bq[:, 1] * nc) / d, (bq[:, 0] * nc - cr[:, 0] * nb) / d), axis=1)
-        quad = 0.25 * ((bq[:, 0] * u[:, 1] - bq[:, 1] * u[:, 0]) + (u[:, 0] * cr[:, 1] - u[:, 1] * cr[:, 0]))
-        corners.append(tri[:, k]), centres.append(u), areas.append(orientation * quad)
+    with np.errstate(divide="ignore", invalid="ignore"):  # flat triangles: checked by the callers
+        for k in range(3):  # corner p = tri[:, k], next q, previous r (in the stored order)
+            p, q, r = (points[tri[:, (k + s) % 3]] for s in range(3))
+            bq, cr = q - p, r - p
+            d = 2.0 * (bq[:, 0] * cr[:, 1] - bq[:, 1] * cr[:, 0])
+            nb, nc = np.einsum("ij,ij->i", bq, bq), np.einsum("ij,ij->i", cr, cr)
+            u = np.stack(((cr[:, 1] * nb - bq[:, 1] * nc) / d, (bq[:, 0] * nc - cr[:, 0] * nb) / d), axis=1)
+            quad = 0.25 * ((bq[:, 0] * u[:, 1] - bq[:, 1] * u[:, 0]) + (u[:, 0] * cr[:, 1] - u[:, 1] * cr[:, 0]))
+            corners.append(tri[:, k]), centres.append(u), areas.append(orientation * quad)
     return np.stack(corners, axis=1), np.stack(centres, axis=1), np.stack(areas, axis=1)
 
 
@@ -281,7 +282,8 @@ def box_voronoi_volumes(positions: np.ndarray, domain: Domain, spacing: float,
         vertices = points[corner[real]] + centre[real]
         in_box = (vertices[:, mirrored] >= lower[mirrored] - slack) & (vertices[:, mirrored] <= upper[mirrored] + slack)
         near = np.linalg.norm(centre[real], axis=1) < 0.5 * band
-        if np.all(in_box) and (mirrored.all() or np.all(near)):
+        # A flat triangle (collinear points) has no circumcentre: it must not touch a real cell.
+        if np.all(np.isfinite(vertices)) and np.all(in_box) and (mirrored.all() or np.all(near)):
             return np.bincount(corner[real], weights=area[real], minlength=n)
         if band >= max(domain.extent):
             raise ConfigError(f"2D Voronoi volumes: a cell reaches out of the box {domain} even with every "
@@ -337,6 +339,8 @@ def polygon_voronoi_volumes(positions: np.ndarray, polygon: np.ndarray) -> np.nd
     ring = centre + radius * np.stack((np.cos(angles), np.sin(angles)), axis=1)
     corner, centres, area = _voronoi_cells(np.concatenate((positions, ring)))
     real = corner < n
+    if not np.all(np.isfinite(centres[real])):
+        raise ConfigError("polygon: the Voronoi cells of its points are degenerate (collinear points?)")
     volumes = np.bincount(corner[real], weights=area[real], minlength=n)
     reach = np.zeros(n)
     np.maximum.at(reach, corner[real], np.linalg.norm(centres[real], axis=1))
