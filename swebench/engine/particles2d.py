@@ -533,12 +533,11 @@ def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) 
     """(left, right) of every pair closer than ``radius`` with a real particle, left < right
     by index, sorted by (left, right). Pairs at the support's edge to round-off (r within
     1e-9 of it: W' ~ 1e-20) are left out, as in 1D."""
-    pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray")
-    left, right = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
-    keep = ~(is_ghost[left] & is_ghost[right])
-    n = positions.shape[0]
-    key = np.sort(left[keep] * n + right[keep])  # one sort of one key: cheaper than argsort and two gathers
-    return key // n, key % n
+    pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray").astype(np.int64, copy=False)
+    left, right = pairs[:, 0], pairs[:, 1]
+    # One sort of one key (left in the high 32 bits, n < 2^32): cheaper than argsort and two gathers.
+    key = np.sort(((left << 32) | right)[~(is_ghost[left] & is_ghost[right])])
+    return key >> 32, key & 0xFFFFFFFF
 
 
 def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
