@@ -1,11 +1,20 @@
 """The two schemes the talk compares (hybrid SPH-FV on particles, hydrostatic upwind FV on
-cells) and the hydrostatic reconstruction, a further well-balanced FV baseline (spec section 6)."""
+cells) and the hydrostatic reconstruction, a further well-balanced FV baseline (spec section 6).
+The two finite-volume schemes run on 1D and 2D scenes alike (docs/numerics.md, "Two
+dimensions on cells")."""
 
 from functools import partial
 
 import swebench
 from swebench.core.scheme import Scheme
+from swebench.engine.cells2d import simulate_cells_2d
 from swebench.engine.simulate import simulate_cells, simulate_particles
+
+
+def simulate_finite_volumes(config, scene, registry, reconstruction=False):
+    """The cell simulator of the scene's dimension."""
+    simulate = simulate_cells_2d if scene.dimension == 2 else simulate_cells
+    return simulate(config, scene, registry, reconstruction=reconstruction)
 
 SPH_WB = Scheme(
     name="sph-wb",
@@ -21,7 +30,7 @@ HYDROSTATIC_UPWIND = Scheme(
     name="hydrostatic-upwind",
     summary="hydrostatic upwind finite volumes of Berthon & Foucher on cells",
     discretisation="cells",
-    simulate=simulate_cells,
+    simulate=simulate_finite_volumes,
     defaults={"flux": "hll", "pair_average": "upwind", "source": "berthon-foucher"},
 )
 
@@ -30,7 +39,7 @@ HYDROSTATIC_RECONSTRUCTION = Scheme(
     name="hydrostatic-reconstruction",
     summary="hydrostatic reconstruction of Audusse et al. on cells, on (h, hu) (any flux)",
     discretisation="cells",
-    simulate=partial(simulate_cells, reconstruction=True),
+    simulate=partial(simulate_finite_volumes, reconstruction=True),
     defaults={"flux": "hll"},
 )
 
@@ -41,8 +50,9 @@ def swebench_register(registry):
                                            "shallow-water model'; Vila (1999) M3AS 9(2) 161-209"),
                         positive_with="positive flux and upwind pair average", order=1)
     registry.add_scheme(HYDROSTATIC_UPWIND, reference=("Berthon & Foucher (2012) J. Comput. Phys. 231(15) "
-                                                       "4993-5015"), positive_with="positive flux", order=1)
+                                                       "4993-5015"), positive_with="positive flux", order=1,
+                        dimensions=(1, 2))
     registry.add_scheme(HYDROSTATIC_RECONSTRUCTION,
                         reference=("Audusse, Bouchut, Bristeau, Klein & Perthame (2004) SIAM J. Sci. Comput. "
                                    "25(6) 2050-2065"), positive_with="positive flux", order=1,
-                        well_balanced=True)
+                        well_balanced=True, dimensions=(1, 2))

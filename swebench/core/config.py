@@ -133,6 +133,7 @@ class RunConfig:
         """This configuration with every default filled in and every name checked."""
         scheme = registry.get("scheme", self.scheme, where).obj
         scene = registry.get("scene", self.scene, where).obj
+        _check_dimension(registry, self.scheme, scene, where)
         values = {}
         if scheme.discretisation == "cells":
             given = [k for k in PARTICLE_KEYS if getattr(self, k) is not None]
@@ -200,21 +201,47 @@ def _check_role(entry, key, scheme, where):
                           f"but scheme {scheme.name!r} works on {scheme.discretisation}")
 
 
+def _check_dimension(registry, scheme_name, scene, where):
+    """The scheme runs in the scene's dimension (registry property ``dimensions``, 1D only
+    when a scheme does not declare it)."""
+    dimensions = registry.get("scheme", scheme_name).properties.get("dimensions", (1,))
+    if scene.dimension not in dimensions:
+        able = sorted(e.name for e in registry.entries("scheme")
+                      if scene.dimension in e.properties.get("dimensions", (1,)))
+        raise ConfigError(f"{where}: scheme {scheme_name!r} runs in dimension {', '.join(map(str, dimensions))} only, "
+                          f"but scene {scene.name!r} is {scene.dimension}D; schemes for {scene.dimension}D scenes: "
+                          f"{', '.join(able) or 'none'}")
+
+
 def _check_initial_state(scene, n, hx_variables, where, datum=0.0):
-    """The scene's initial state at the run's n cell centres: finite, h >= 0, and Z > 0 where
+    """The scene's initial state at the run's cell centres (n cells in 1D; in 2D n along the
+    longest side, :func:`~swebench.core.scene.cell_grid`): finite, h >= 0, and Z > 0 where
     h = 0 for the (H, X) schemes (X = h / H needs H > 0), with the run's datum added to Z."""
     import numpy as np
 
-    a, b = scene.domain
-    x = a + (np.arange(n) + 0.5) * (b - a) / n
+    from swebench.core.geometry import point_label
+
+    if scene.dimension == 1:
+        a, b = scene.domain
+        coords = (a + (np.arange(n) + 0.5) * (b - a) / n,)
+    else:
+        if datum:
+            raise ConfigError(f"{where}: datum = {datum:g} is set, but scene {scene.name!r} is {scene.dimension}D; "
+                              "the datum study is 1D only (remove datum)")
+        from swebench.core.scene import cell_grid
+
+        _, _, centres = cell_grid(scene.domain, n)
+        coords = tuple(c.ravel() for c in np.meshgrid(*centres, indexing="ij"))
     try:
-        h, _, z = scene.initial_state(x)
+        state = scene.initial_state(*coords)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
+    h, z = state[0], state[-1]
     dry_and_low = (h <= 0) & (z + datum <= 0)
     if hx_variables and dry_and_low.any():
         raised = f" (with datum = {datum:g})" if datum else ""
-        raise ConfigError(f"{where}: scene {scene.name!r} is dry with Z <= 0{raised} at x = {x[dry_and_low][0]:.6g}; "
+        raise ConfigError(f"{where}: scene {scene.name!r} is dry with Z <= 0{raised} at "
+                          f"{point_label(coords, int(np.argmax(dry_and_low)))}; "
                           "the (H, X) schemes need Z > 0 wherever h can vanish (shift the topography)")
 
 

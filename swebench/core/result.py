@@ -8,18 +8,43 @@ from typing import Any
 
 import numpy as np
 
-from swebench.core.metrics import ERROR_KEYS
+from swebench.core.metrics import ERROR_KEYS, exact_values
 
 
 @dataclass
 class Fields:
-    """Final fields on the real (non-ghost) particles or cells."""
+    """Final fields on the real (non-ghost) particles or cells.
+
+    In 1D ``x`` holds the positions and ``q`` the discharge. In 2D ``positions`` holds the
+    (n, 2) cell centres (``x`` is their first column), ``q`` the discharge hu and ``hv``
+    the discharge along y; ``volume`` is then the cell area."""
 
     x: np.ndarray
     h: np.ndarray
     q: np.ndarray
     z: np.ndarray
     volume: np.ndarray
+    hv: np.ndarray | None = None
+    positions: np.ndarray | None = None
+
+    @property
+    def dimension(self) -> int:
+        return 1 if self.positions is None else self.positions.shape[1]
+
+    @property
+    def coordinates(self) -> tuple[np.ndarray, ...]:
+        """One coordinate array per axis: (x,) in 1D, (x, y) in 2D."""
+        return (self.x,) if self.positions is None else tuple(self.positions.T)
+
+    @property
+    def discharges(self) -> tuple[np.ndarray, ...]:
+        """The discharge per axis: (q,) in 1D, (hu, hv) in 2D."""
+        return (self.q,) if self.hv is None else (self.q, self.hv)
+
+    def saved(self) -> dict:
+        """The arrays a study stores (fields.npz): x, h, q, z, volume, and hv, positions in 2D."""
+        names = ("x", "h", "q", "z", "volume") + (() if self.positions is None else ("hv", "positions"))
+        return {k: getattr(self, k) for k in names}
 
 
 @dataclass
@@ -30,7 +55,7 @@ class RunResult:
     ``l2dx_q`` (sqrt(dx)-weighted, mesh independent), ``linf_q`` and the same for h when an
     exact solution exists) and the mass balance; ``cost`` holds steps and wall times;
     ``diagnostics`` holds what the scheme noticed on the way (guard hits, X-bar outside the
-    neighbour range, time-step reductions).
+    neighbour range, time-step reductions). ``dimension`` is the scene's (a row column).
 
     For a reader in Python: the final fields as ``x``, ``h``, ``q``, ``z``, the scene's exact
     solution on them at ``t_reached`` as ``exact_h``, ``exact_q`` (None without one), the
@@ -49,6 +74,7 @@ class RunResult:
     fields: Fields | None = None
     # The run's Scene (set by swebench.runner.run), whose exact solution exact_h/exact_q read.
     scene: Any = field(default=None, repr=False, compare=False)
+    dimension: int = 1
 
     @property
     def ok(self) -> bool:
@@ -81,17 +107,19 @@ class RunResult:
 
     @property
     def exact_q(self) -> np.ndarray | None:
-        """The exact discharge at ``x`` and ``t_reached``; None where the scene has no exact solution."""
+        """The exact discharge (hu in 2D) at ``x`` and ``t_reached``; None where the scene has no exact solution."""
         return None if self._exact is None else self._exact[1]
 
+    @property
+    def exact_hv(self) -> np.ndarray | None:
+        """The exact discharge hv of a 2D run; None in 1D or without an exact solution."""
+        return None if self._exact is None or len(self._exact) < 3 else self._exact[2]
+
     @cached_property
-    def _exact(self) -> tuple[np.ndarray, np.ndarray] | None:
+    def _exact(self) -> tuple[np.ndarray, ...] | None:
         if self.fields is None or getattr(self.scene, "exact", None) is None:
             return None
-        x = self.fields.x
-        h, q = self.scene.exact(x, self.t_reached)
-        # An exact solution may return scalars for a constant state.
-        return np.asarray(h, dtype=float) * np.ones_like(x), np.asarray(q, dtype=float) * np.ones_like(x)
+        return exact_values(self.scene, self.fields, self.t_reached)
 
     @property
     def errors(self) -> dict:
@@ -108,6 +136,7 @@ class RunResult:
     def record(self) -> dict:
         """One flat row for the study table: every choice made, then the outcome."""
         row = dict(self.config)
+        row["dimension"] = self.dimension
         row.update(status=self.status, reason=self.reason, t_reached=self.t_reached,
                    fail_time=self.fail_time, fail_x=self.fail_x)
         row.update(self.cost)
@@ -115,5 +144,5 @@ class RunResult:
         row.update({f"diag_{k}": v for k, v in self.diagnostics.items()})
         if self.config.get("save_fields") and self.fields is not None:
             # Carried to the study runner, which stores it beside the row (fields.npz).
-            row["_fields"] = {k: getattr(self.fields, k) for k in ("x", "h", "q", "z", "volume")}
+            row["_fields"] = self.fields.saved()
         return row
