@@ -15,6 +15,11 @@ Both satisfy the boundary data (``boundary-data``): inflow discharge, outflow de
 the outflow is subcritical, no discharge through a wall, equal values on periodic sides.
 Depths are compared relative to the largest depth h_s, discharges relative to h_s sqrt(g h_s)
 and heads relative to g h_s.
+
+2D scenes: the exact solution is checked on a grid of cell centres (finite, and the initial
+state at t = 0 for unsteady scenes); the steady-state and boundary-data checks are 1D ones
+(Bernoulli along x, the two ends of an interval) and are skipped with that reason, as are
+the runs of schemes that have no 2D loop (the particle scheme, for now).
 """
 
 from __future__ import annotations
@@ -24,8 +29,10 @@ from typing import Iterator
 
 import numpy as np
 
-from swebench.kit.checks.report import (REFERENCE_SCHEMES, Item, Measure, _at_most)
-from swebench.kit.checks.runs import _bind, smoke_run
+from swebench.core.geometry import point_label
+from swebench.core.scene import cell_grid
+from swebench.kit.checks.report import (REFERENCE_SCHEMES, CheckSkipped, Item, Measure, _at_most)
+from swebench.kit.checks.runs import smoke_run
 
 #: Cell centres of an even number of cells: never the domain's middle or other round points,
 #: where a scene's discontinuities usually sit (and where exact(x, 0) may pick either side).
@@ -36,22 +43,41 @@ EXACT_TOL = 1e-10
 
 
 def exact_solution_finite(scene) -> Measure:
-    """The exact solution at t_end is finite with h >= 0 on 200 points."""
-    a, b = scene.domain
-    x = a + (np.arange(200) + 0.5) * (b - a) / 200
-    h, q = _values(scene.exact, x, scene.t_end)
-    ok = bool(np.all(np.isfinite(h)) and np.all(np.isfinite(q)) and np.all(h >= 0.0))
+    """The exact solution at t_end is finite with h >= 0 on 200 points (in 2D: on the cell
+    centres of 200 cells along the longest side)."""
+    coords = _points(scene, 200)
+    h, *q = _values(scene.exact, *coords, scene.t_end)
+    ok = bool(np.all(np.isfinite(h)) and all(np.all(np.isfinite(v)) for v in q) and np.all(h >= 0.0))
     return Measure(float(np.min(h)) if np.all(np.isfinite(h)) else math.nan, ok, "finite, min h >= 0")
 
 
-def _values(func, x, *args):
-    """(h, q) of a vectorised scene function, as float arrays the shape of x."""
-    return tuple(np.asarray(v, dtype=float) * np.ones_like(x) for v in func(x, *args))
+def _values(func, *args):
+    """(h, q) of a vectorised scene function ((h, hu, hv) in 2D), as float arrays the shape
+    of the first coordinate array; the trailing argument is the time, if any."""
+    return tuple(np.asarray(v, dtype=float) * np.ones_like(args[0]) for v in func(*args))
 
 
 def _centres(scene, n=POINTS):
     a, b = scene.domain
     return a + (np.arange(n) + 0.5) * (b - a) / n
+
+
+def _points(scene, n=POINTS) -> tuple[np.ndarray, ...]:
+    """The coordinate arrays of n cell centres (1D) or of the cells of a run with n cells
+    along the longest side (2D)."""
+    if scene.dimension == 1:
+        return (_centres(scene, n),)
+    _, _, centres = cell_grid(scene.domain, n)
+    return tuple(c.ravel() for c in np.meshgrid(*centres, indexing="ij"))
+
+
+def _only_1d(scene, check):
+    """``check`` for a 1D scene; skipped, with the reason, for a 2D one."""
+    def measure():
+        if scene.dimension != 1:
+            raise CheckSkipped(f"a 1D check (the scene is {scene.dimension}D)")
+        return check(scene)
+    return measure
 
 
 def _scales(scene, h):
@@ -80,15 +106,17 @@ class _Residuals:
 
 def exact_matches_initial(scene) -> Measure:
     """An unsteady scene's exact solution at t = 0 is its initial state (relative 1e-10)."""
-    x = _centres(scene)
-    h0, q0, _ = scene.initial_state(x)
-    h, q = _values(scene.exact, x, 0.0)
+    coords = _points(scene)
+    h0, *q0, _ = scene.initial_state(*coords)
+    h, *q = _values(scene.exact, *coords, 0.0)
     h_s, q_s = _scales(scene, h0)
     residuals = _Residuals()
-    for label, exact, initial, scale in (("h", h, h0, h_s), ("q", q, q0, q_s)):
+    labels = ("q",) if scene.dimension == 1 else ("hu", "hv")
+    for label, exact, initial, scale in (("h", h, h0, h_s), *zip(labels, q, q0, (q_s,) * len(q))):
         error = np.abs(exact - initial) / scale
         i = int(np.argmax(np.where(np.isnan(error), np.inf, error)))
-        residuals.see(error[i], f"{label} = {exact[i]:.6g} at t = 0, initial {label} = {initial[i]:.6g} at x = {x[i]:.6g}")
+        residuals.see(error[i], f"{label} = {exact[i]:.6g} at t = 0, initial {label} = {initial[i]:.6g} at "
+                                f"{point_label(coords, i)}")
     return residuals.measure()
 
 
@@ -203,10 +231,21 @@ def scene_battery(entry, registry) -> Iterator[Item]:
     if scene.exact is not None:
         yield Item("exact-solution", True, lambda: exact_solution_finite(scene))
         if scene.steady:
-            yield Item("steady-residual", True, lambda: steady_residual(scene))
+            yield Item("steady-residual", True, _only_1d(scene, steady_residual))
         else:
             yield Item("exact-matches-initial", True, lambda: exact_matches_initial(scene))
         if _has_boundary_data(scene):
-            yield Item("boundary-data", True, lambda: boundary_data(scene))
+            yield Item("boundary-data", True, _only_1d(scene, boundary_data))
     for scheme in REFERENCE_SCHEMES.values():
-        yield Item(f"smoke[{scheme}]", True, _bind(smoke_run, registry, scene=entry.name, scheme=scheme))
+        yield Item(f"smoke[{scheme}]", True, _smoke(registry, entry.name, scheme))
+
+
+def _smoke(registry, scene_name, scheme):
+    """A short run of the scene with the scheme, skipped where the scheme has no loop in the
+    scene's dimension (registry property ``dimensions``)."""
+    def measure():
+        dimension = registry.get("scene", scene_name).obj.dimension
+        if dimension not in registry.get("scheme", scheme).properties.get("dimensions", (1,)):
+            raise CheckSkipped(f"scheme {scheme!r} has no {dimension}D loop")
+        return smoke_run(registry, scene=scene_name, scheme=scheme)
+    return measure
