@@ -64,6 +64,20 @@ def test_the_2d_scenes_are_registered_with_references():
     assert all(e.obj.dimension == 1 and e.obj.bottom is None for e in REG.entries("scene") if e.name not in SCENES_2D)
 
 
+@pytest.mark.parametrize("name", SCENES_2D)
+def test_the_2d_initial_states_and_exact_solutions_are_valid(name):
+    scene = REG.get("scene", name).obj
+    _, _, centres = cell_grid(scene.domain, 50)
+    x, y = (c.ravel() for c in np.meshgrid(*centres, indexing="ij"))
+    h, hu, hv, z = scene.initial_state(x, y)
+    assert np.all(h + z > 0.0) and np.all(z[h == 0.0] > 0.0)  # X = h / H is defined; Z > 0 where dry
+    assert scene.dry == bool(np.any(h == 0.0)) and (not scene.flat or np.all(z == 0.0))
+    if scene.exact is not None:
+        for t in (0.0, scene.t_end):
+            values = scene.exact(x, y, t)
+            assert len(values) == 3 and all(np.all(np.isfinite(v)) for v in values) and np.all(values[0] >= 0.0)
+
+
 @pytest.mark.parametrize("edges, message", [
     (dict(bottom=WALL), "needs left, right, bottom, top"),
     (dict(bottom=WALL, top=Boundary("periodic")), "periodic on both bottom and top"),

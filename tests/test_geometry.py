@@ -73,7 +73,9 @@ def test_a_scene_takes_an_interval_and_reads_its_dimension_from_it():
     assert moved.domain == scene.domain
     with pytest.raises(ConfigError, match=r"scene 's': domain must be an interval a < b, got \[2, 0\]"):
         _scene(domain=(2.0, 0.0))
-    with pytest.raises(ConfigError, match="scene 's': only dimension 1 is implemented, got 2"):
+    # A box is a 2D scene, which needs the y edges too (tests/test_cells2d.py).
+    with pytest.raises(ConfigError, match="scene 's': the bottom boundary must be a Boundary, got None; "
+                                          "a 2D scene needs left, right, bottom, top"):
         _scene(domain=Domain((0.0, 0.0), (1.0, 1.0)))
 
 

@@ -6,7 +6,8 @@ import pytest
 from swebench.core.registry import load_registry
 
 REG = load_registry()  # other plugins may be missing: they end up in REG.broken
-SCENES = {e.name: e.obj for e in REG.entries("scene")}
+# The 1D scenes; the 2D ones (names ending in -2d) are checked in tests/test_cells2d.py.
+SCENES = {e.name: e.obj for e in REG.entries("scene") if e.obj.dimension == 1}
 NAMES = ["goutal-tf", "goutal-tfs", "goutal-sf", "lake-immersed", "lake-emerged",
          "dam-break", "flat-periodic", "flat-closed", "closed-bump"]
 
