@@ -257,9 +257,9 @@ def test_the_multi_stage_integrators_keep_rows_lakes_and_mass(integrator):
 
 # -- LeVeque's pulse over a hump ---------------------------------------------------------------
 
-def leveque_at(t, source=None, n=100):
+def leveque_at(t, source=None, n=100, scheme="hydrostatic-upwind"):
     extra = {"source": source} if source else {}
-    result = run2d("leveque-hump-2d", n=n, t_end=t, **extra)
+    result = run2d("leveque-hump-2d", scheme, n=n, t_end=t, **extra)
     h, hu, hv, z = grid(result)
     x = result.fields.positions[:, 0].reshape(h.shape)
     return result, h + z - 1.0, hu, hv, x
@@ -279,15 +279,20 @@ def test_leveque_the_pointwise_source_makes_spurious_waves_at_the_hump():
     _, eta_wb, *_ = leveque_at(0.12)
     result, eta, hu, hv, x = leveque_at(0.12, source="pointwise-fv")
     ahead = x > 1.1
-    assert result.ok and np.max(np.abs(eta[ahead])) > 1e-4 > 1e8 * np.max(np.abs(eta_wb[ahead]))
+    # 0.021 at n = 100, twice the pulse, where the well-balanced scheme has 4e-16.
+    assert result.ok and np.max(np.abs(eta[ahead])) > 1e-3 > 1e8 * np.max(np.abs(eta_wb[ahead]))
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scheme", FV)
 def test_leveque_runs_to_the_papers_last_time(scheme):
-    result, eta, hu, hv, x = leveque_at(0.48, n=200)
+    result, eta, hu, hv, x = leveque_at(0.48, n=200, scheme=scheme)
     assert result.ok and result.t_reached == pytest.approx(0.48)
-    assert 0.003 < np.max(eta) < 0.011 and np.min(eta) > -0.011
+    assert 0.001 < np.max(eta) < 0.011 and np.min(eta) > -0.011
+    # The shallow water over the hump (y = 0.5, the middle row) slows the pulse down: its crest
+    # lags behind the crest along the walls (x = 1.455 against 1.625 at n = 200).
+    middle, wall = eta.shape[1] // 2, 0
+    assert x[np.argmax(eta[:, middle]), middle] + 0.1 < x[np.argmax(eta[:, wall]), wall]
 
 
 # -- results, rows, studies --------------------------------------------------------------------

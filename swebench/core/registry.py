@@ -204,7 +204,8 @@ class Registry:
             raise PluginError(f"add_scene from {self.origin}: expected a swebench.Scene, "
                               f"got {type(scene).__name__}")
         props = {"dry": scene.dry, "exact": scene.exact is not None, "steady": scene.steady,
-                 "boundaries": f"{scene.left.kind}|{scene.right.kind}", **properties}
+                 "boundaries": "|".join(side.kind for side in scene.boundaries),
+                 "dimension": scene.dimension, **properties}
         return self._add("scene", scene.name, scene, summary or scene.description, reference,
                          props, scene.description)
 
