@@ -2,9 +2,10 @@
 the hydrostatic upwind scheme and the hydrostatic reconstruction dimension by dimension,
 results and studies in 2D.
 
-The default tests share three compiled loops (hydrostatic upwind + HLL without and with dry
-cells, hydrostatic reconstruction + HLL with dry cells); every other combination is in a
-``slow`` test."""
+The default tests share two compiled 2D loops (hydrostatic upwind + HLL without dry cells,
+hydrostatic reconstruction + HLL with dry cells); every other combination (both schemes with
+every flux on both lakes, the integrators, the non-well-balanced source) is in a ``slow``
+test."""
 
 from __future__ import annotations
 
@@ -139,7 +140,6 @@ def _dry_corner(x, y):
 # -- the lake at rest, conservation, symmetry ------------------------------------------------
 
 @pytest.mark.parametrize("scene, scheme", [("lake-immersed-2d", "hydrostatic-upwind"),
-                                           ("lake-island-2d", "hydrostatic-upwind"),
                                            ("lake-island-2d", "hydrostatic-reconstruction")])
 def test_the_lake_stays_at_rest_for_1000_steps(scene, scheme):
     assert_lake_at_rest(run2d(scene, scheme, n=16, steps=1000))
@@ -156,8 +156,10 @@ def assert_lake_at_rest(result):
 
 
 def test_the_island_has_dry_cells():
-    f = run2d("lake-island-2d", n=16, steps=1).fields
-    assert 0 < np.sum(f.h == 0) < f.h.size / 4
+    scene = REG.get("scene", "lake-island-2d").obj
+    _, _, centres = cell_grid(scene.domain, 16)
+    h, *_ = scene.initial_state(*(c.ravel() for c in np.meshgrid(*centres, indexing="ij")))
+    assert 0 < np.sum(h == 0) < h.size / 4 and scene.dry
 
 
 @pytest.mark.slow
