@@ -220,6 +220,37 @@ def test_the_oblique_dam_break_converges_to_stokers_solution():
     assert errors[0] / errors[2] > 2.0, errors
 
 
+def shear(x, y):
+    """h = 1, u = 0 and a tangential velocity v(x) with a jump and a smooth part: a steady
+    solution (a contact), whatever v(x)."""
+    h = np.ones_like(x + y)
+    return h, np.zeros_like(h), np.where(x < 0.5, 0.3, -0.2) + 0.1 * np.sin(2 * np.pi * x) * np.ones_like(y)
+
+
+def test_a_steady_shear_is_kept_exactly_the_tangential_velocity_is_not_diffused():
+    # u = 0 and h constant: the mass flux through every x-face is 0, so the upwind transport
+    # of hv across them is 0; a flux on hv as a third component would diffuse the jump.
+    scene = replace(periodic_wave_scene(), name="shear-2d", initial=shear, t_end=0.2)
+    result = run_scene(scene, n=20)
+    (nx, ny), _, (xc, yc) = cell_grid(scene.domain, 20)
+    h0, hu0, hv0 = (v.ravel() for v in shear(*np.meshgrid(xc, yc, indexing="ij")))
+    assert result.ok and result.cost["steps"] > 10
+    assert np.array_equal(result.fields.h, h0) and np.all(result.fields.q == 0.0)
+    assert np.array_equal(result.fields.hv, hv0)
+
+
+def test_time_step_halving_rescues_the_thin_layer_in_2d():
+    scene = replace(periodic_wave_scene(), name="thin-2d", initial=_thin_wave)
+    result = run_scene(scene, n=20, cfl=2.0, max_dt_halvings=None)
+    assert result.ok and result.diagnostics["dt_reductions"] > 0 and np.min(result.fields.h) >= 0.0
+    assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+def test_datum_is_refused_on_a_2d_scene():
+    with pytest.raises(ConfigError, match="datum = 0.1 is set, but scene 'lake-immersed-2d' is 2D"):
+        run2d("lake-immersed-2d", n=8, datum=0.1)
+
+
 # -- extruded Goutal-Maurel bumps: every row is the 1D run ------------------------------------
 
 def assert_rows_are_the_1d_run(scene, scheme, n, t_end):
@@ -236,6 +267,36 @@ def assert_rows_are_the_1d_run(scene, scheme, n, t_end):
 @pytest.mark.parametrize("scene", ["goutal-tf", "goutal-tfs", "goutal-sf"])
 def test_each_row_of_an_extruded_bump_is_the_1d_run(scene):
     assert_rows_are_the_1d_run(scene, "hydrostatic-upwind", 100, 10.0)
+
+
+def transposed(scene):
+    """The scene with x and y swapped: the channel along y, its inflow at the bottom."""
+    def topography(x, y):
+        return scene.topography(y, x)
+
+    def initial(x, y):
+        h, hu, hv = scene.initial(y, x)
+        return h, hv, hu
+
+    def exact(x, y, t):
+        h, hu, hv = scene.exact(y, x, t)
+        return h, hv, hu
+
+    domain = Domain(tuple(reversed(scene.domain.lower)), tuple(reversed(scene.domain.upper)))
+    return replace(scene, name=f"{scene.name}-along-y", domain=domain, topography=topography,
+                   initial=initial, exact=exact, left=scene.bottom, right=scene.top, bottom=scene.left,
+                   top=scene.right)
+
+
+def test_the_channel_along_y_is_the_transposed_channel_along_x():
+    # The inflow, outflow and wall ghosts of the y edges against those of the x edges.
+    along_x = run2d("goutal-tfs-2d", n=100, t_end=10.0)
+    along_y = run_scene(replace(transposed(REG.get("scene", "goutal-tfs-2d").obj), t_end=10.0), n=100)
+    h, hu, hv, _ = grid(along_x)
+    ht, hut, hvt, _ = grid(along_y)
+    assert along_y.ok and ht.shape == h.T.shape
+    assert np.array_equal(ht, h.T) and np.array_equal(hvt, hu.T) and np.array_equal(hut, hv.T)
+    assert along_y.metrics["l2_q"] == pytest.approx(along_x.metrics["l2_q"], rel=1e-12)
 
 
 @pytest.mark.slow
@@ -366,6 +427,14 @@ def test_the_lake_at_rest_2d_study_runs_both_schemes_and_every_flux(tmp_path):
 
 
 # -- the scene battery -------------------------------------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SCENES_2D)
+def test_every_2d_scene_passes_the_scene_battery(name):
+    report = check(REG, "scene", name)
+    assert not report.failed, report.format()
+    assert report["smoke[hydrostatic-upwind]"].outcome == PASSED
+
 
 def test_the_scene_battery_checks_a_2d_scene_and_skips_what_is_1d_only():
     report = check(REG, "scene", "oblique-riemann-2d")

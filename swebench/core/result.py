@@ -55,7 +55,7 @@ class RunResult:
     ``l2dx_q`` (sqrt(dx)-weighted, mesh independent), ``linf_q`` and the same for h when an
     exact solution exists) and the mass balance; ``cost`` holds steps and wall times;
     ``diagnostics`` holds what the scheme noticed on the way (guard hits, X-bar outside the
-    neighbour range, time-step reductions). ``dimension`` is the scene's (a row column).
+    neighbour range, time-step reductions). :attr:`dimension` is a column of the row.
 
     For a reader in Python: the final fields as ``x``, ``h``, ``q``, ``z``, the scene's exact
     solution on them at ``t_reached`` as ``exact_h``, ``exact_q`` (None without one), the
@@ -74,11 +74,18 @@ class RunResult:
     fields: Fields | None = None
     # The run's Scene (set by swebench.runner.run), whose exact solution exact_h/exact_q read.
     scene: Any = field(default=None, repr=False, compare=False)
-    dimension: int = 1
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def dimension(self) -> int | None:
+        """The scene's dimension (1 or 2), from the scene or else the fields; None for a run
+        that produced neither (an error row)."""
+        if self.scene is not None:
+            return self.scene.dimension
+        return None if self.fields is None else self.fields.dimension
 
     @property
     def x(self) -> np.ndarray | None:

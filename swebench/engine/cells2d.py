@@ -128,7 +128,6 @@ def _result(config, scene, fields, diag, cost, grid, h0, area):
     result = finished_result(config, scene, fields, cost, ok=ok, t_reached=float(diag[1]), h0=h0, volume=area,
                              reason=reason, fail_x=fail_x, boundary_mass=float(diag[7]),
                              metrics={"residual": float(diag[11])})
-    result.dimension = 2
     result.diagnostics.update(dt_reductions=int(diag[4]), clamped_depths=int(diag[8]),
                               dt_min=float(diag[9]) if diag[0] else float("nan"), dt_max=float(diag[10]))
     return result
