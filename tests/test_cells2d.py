@@ -22,7 +22,7 @@ from swebench.core.geometry import Domain
 from swebench.core.registry import load_registry
 from swebench.core.scene import Boundary, Scene, cell_grid
 from swebench.engine.particles import cell_centres
-from swebench.kit.checks import PASSED, SKIPPED, check
+from swebench.kit.checks import PASSED, check
 from swebench.runner.run import run
 
 REG = load_registry()
@@ -436,8 +436,29 @@ def test_every_2d_scene_passes_the_scene_battery(name):
     assert report["smoke[hydrostatic-upwind]"].outcome == PASSED
 
 
-def test_the_scene_battery_checks_a_2d_scene_and_skips_what_is_1d_only():
-    report = check(REG, "scene", "oblique-riemann-2d")
-    assert report["exact-solution"].outcome == PASSED and report["exact-matches-initial"].outcome == PASSED
-    assert report["smoke[hydrostatic-upwind]"].outcome == PASSED, report.format()
-    assert report["smoke[sph-wb]"].outcome == SKIPPED and "2D" in report["smoke[sph-wb]"].detail
+def test_the_scene_battery_checks_a_2d_scene_on_its_lines_and_runs_the_2d_schemes():
+    report = check(REG, "scene", "goutal-tfs-2d")
+    names = [c.name for c in report.checks]
+    assert names == ["exact-solution", "steady-residual", "boundary-data", "smoke[hydrostatic-upwind]"]
+    assert report.ok and report["steady-residual"].measured <= 1e-13, report.format()
+    assert report["boundary-data"].detail.startswith("on ")
+
+
+def test_the_scene_battery_finds_a_wrong_2d_exact_solution_on_its_lines():
+    scene = REG.get("scene", "goutal-sf-2d").obj
+    wrong = replace(scene, left=Boundary("inflow", discharge=4.0))  # the exact solution has q = 4.42
+    from swebench.kit.checks.scene import _on_lines, boundary_data
+
+    m = _on_lines(boundary_data)(wrong)
+    assert not m.ok and "inflow left (x = 0), t = 0: q = 4.42, the boundary's discharge is 4" in m.detail, m.detail
+    lake = REG.get("scene", "lake-immersed-2d").obj
+    tilted = replace(lake, exact=partial(_tilted_lake, lake=lake))
+    from swebench.kit.checks.scene import steady_residual
+
+    m = _on_lines(steady_residual, skip_two_way=True)(tilted)
+    assert not m.ok and "Bernoulli" in m.detail and m.detail.startswith("on x = ")
+
+
+def _tilted_lake(x, y, t, lake):
+    h, hu, hv = lake.exact(x, y, t)
+    return h + 0.01 * y, hu, hv  # the free surface rises along y: not at rest

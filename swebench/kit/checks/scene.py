@@ -17,9 +17,14 @@ Depths are compared relative to the largest depth h_s, discharges relative to h_
 and heads relative to g h_s.
 
 2D scenes: the exact solution is checked on a grid of cell centres (finite, and the initial
-state at t = 0 for unsteady scenes); the steady-state and boundary-data checks are 1D ones
-(Bernoulli along x, the two ends of an interval) and are skipped with that reason, as are
-the runs of schemes that have no 2D loop (the particle scheme, for now).
+state at t = 0 for unsteady scenes); the steady-state and boundary-data checks are the 1D
+ones on lines of the box (rows y = const with q = hu, their ends the left and right edges;
+columns x = const with q = hv, their ends the bottom and top edges). These lines make up the
+2D steady state of a flow along one axis (or at rest), so a steady 2D scene whose exact
+solution has both discharge components skips the steady check with that reason (no
+built-in scene does). The
+smoke runs are those of the reference schemes that run in the scene's dimension (the
+particle scheme is 1D for now).
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ import numpy as np
 from swebench.core.geometry import point_label
 from swebench.core.scene import cell_grid
 from swebench.kit.checks.report import (REFERENCE_SCHEMES, CheckSkipped, Item, Measure, _at_most)
-from swebench.kit.checks.runs import smoke_run
+from swebench.kit.checks.runs import _bind, smoke_run
 
 #: Cell centres of an even number of cells: never the domain's middle or other round points,
 #: where a scene's discontinuities usually sit (and where exact(x, 0) may pick either side).
@@ -62,22 +67,73 @@ def _centres(scene, n=POINTS):
     return a + (np.arange(n) + 0.5) * (b - a) / n
 
 
+#: Cells along the longest side of a 2D scene where its exact solution is checked.
+POINTS_2D = 100
+
+
 def _points(scene, n=POINTS) -> tuple[np.ndarray, ...]:
-    """The coordinate arrays of n cell centres (1D) or of the cells of a run with n cells
-    along the longest side (2D)."""
+    """The coordinate arrays of n cell centres (1D) or of the cells of a run with
+    min(n, POINTS_2D) cells along the longest side (2D)."""
     if scene.dimension == 1:
         return (_centres(scene, n),)
-    _, _, centres = cell_grid(scene.domain, n)
+    _, _, centres = cell_grid(scene.domain, min(n, POINTS_2D))
     return tuple(c.ravel() for c in np.meshgrid(*centres, indexing="ij"))
 
 
-def _only_1d(scene, check):
-    """``check`` for a 1D scene; skipped, with the reason, for a 2D one."""
-    def measure():
-        if scene.dimension != 1:
-            raise CheckSkipped(f"a 1D check (the scene is {scene.dimension}D)")
-        return check(scene)
-    return measure
+#: Lines of a 2D scene the 1D checks run on, per axis (cell centres of this many cells).
+LINES = 5
+
+
+class _Line:
+    """A 2D scene along the line y = ``at`` (axis 0: x runs, q = hu) or x = ``at`` (axis 1:
+    y runs, q = hv), read by the 1D checks as a 1D scene: domain, exact(s, t) -> (h, q),
+    topography(s), g, t_end and the boundaries at the line's two ends."""
+
+    def __init__(self, scene, axis: int, at: float):
+        self.scene, self.axis, self.at = scene, axis, at
+        self.domain = (scene.domain.lower[axis], scene.domain.upper[axis])
+        self.g, self.t_end = scene.g, scene.t_end
+        self.left, self.right = (scene.left, scene.right) if axis == 0 else (scene.bottom, scene.top)
+        self.label = f"on y = {at:.6g}" if axis == 0 else f"on x = {at:.6g}"
+
+    def _coords(self, s):
+        s = np.asarray(s, dtype=float)
+        return (s, np.full_like(s, self.at)) if self.axis == 0 else (np.full_like(s, self.at), s)
+
+    def exact(self, s, t):
+        h, hu, hv = _values(self.scene.exact, *self._coords(s), t)
+        return (h, hu) if self.axis == 0 else (h, hv)
+
+    def topography(self, s):
+        return self.scene.topography(*self._coords(s))
+
+
+def _lines(scene) -> list[_Line]:
+    _, _, centres = cell_grid(scene.domain, LINES)
+    return [_Line(scene, axis, float(at)) for axis in (0, 1) for at in centres[1 - axis]]
+
+
+def _on_lines(check, skip_two_way=False):
+    """``check`` of a 1D scene; on a 2D one, the worst of ``check`` on its lines. With
+    ``skip_two_way`` (the steady check) it is skipped unless one discharge component of the
+    exact solution vanishes everywhere: then the 1D steady check on the rows and the columns
+    is the 2D steady state (with hv = 0, a row's q = hu and Bernoulli's head are the x
+    equations, and a column's q = 0 and constant h + Z the y momentum equation)."""
+    def on_scene(scene):
+        if scene.dimension == 1:
+            return check(scene)
+        if skip_two_way:
+            _, hu, hv = _values(scene.exact, *_points(scene), 0.0)
+            if np.any(hu != 0.0) and np.any(hv != 0.0):
+                raise CheckSkipped("the exact solution has both discharge components: the steady state of a "
+                                   "flow along one axis (or at rest) is checked on lines, a 2D flow is not")
+        measures = []
+        for line in _lines(scene):
+            m = check(line)
+            measures.append(Measure(m.value, m.ok, m.tolerance, f"{line.label}: {m.detail}"))
+        failing = [m for m in measures if not m.ok]
+        return max(failing or measures, key=lambda m: m.value)
+    return on_scene
 
 
 def _scales(scene, h):
@@ -199,7 +255,7 @@ def steady_residual(scene) -> Measure:
 
 
 def _has_boundary_data(scene) -> bool:
-    return any(side.kind in ("inflow", "outflow", "wall", "periodic") for side in (scene.left, scene.right))
+    return any(side.kind in ("inflow", "outflow", "wall", "periodic") for side in scene.boundaries)
 
 
 def boundary_data(scene) -> Measure:
@@ -231,21 +287,11 @@ def scene_battery(entry, registry) -> Iterator[Item]:
     if scene.exact is not None:
         yield Item("exact-solution", True, lambda: exact_solution_finite(scene))
         if scene.steady:
-            yield Item("steady-residual", True, _only_1d(scene, steady_residual))
+            yield Item("steady-residual", True, lambda: _on_lines(steady_residual, skip_two_way=True)(scene))
         else:
             yield Item("exact-matches-initial", True, lambda: exact_matches_initial(scene))
         if _has_boundary_data(scene):
-            yield Item("boundary-data", True, _only_1d(scene, boundary_data))
+            yield Item("boundary-data", True, lambda: _on_lines(boundary_data)(scene))
     for scheme in REFERENCE_SCHEMES.values():
-        yield Item(f"smoke[{scheme}]", True, _smoke(registry, entry.name, scheme))
-
-
-def _smoke(registry, scene_name, scheme):
-    """A short run of the scene with the scheme, skipped where the scheme has no loop in the
-    scene's dimension (registry property ``dimensions``)."""
-    def measure():
-        dimension = registry.get("scene", scene_name).obj.dimension
-        if dimension not in registry.get("scheme", scheme).properties.get("dimensions", (1,)):
-            raise CheckSkipped(f"scheme {scheme!r} has no {dimension}D loop")
-        return smoke_run(registry, scene=scene_name, scheme=scheme)
-    return measure
+        if scene.dimension in registry.get("scheme", scheme).properties.get("dimensions", (1,)):
+            yield Item(f"smoke[{scheme}]", True, _bind(smoke_run, registry, scene=entry.name, scheme=scheme))
