@@ -246,6 +246,15 @@ def test_time_step_halving_rescues_the_thin_layer_in_2d():
     assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
 
 
+def test_a_2d_run_too_big_for_the_memory_is_refused_before_it_allocates(monkeypatch):
+    from swebench.engine import memory
+
+    monkeypatch.setattr(memory, "available_bytes", lambda: 100 * 2**20)
+    with pytest.raises(ConfigError, match=r"n = 2000 gives 2000 x 1000 cells, which need about 673 MB, more than "
+                                          r"the 100 MB of memory available"):
+        run2d("leveque-hump-2d", n=2000, steps=1)
+
+
 def test_datum_is_refused_on_a_2d_scene():
     with pytest.raises(ConfigError, match="datum = 0.1 is set, but scene 'lake-immersed-2d' is 2D"):
         run2d("lake-immersed-2d", n=8, datum=0.1)

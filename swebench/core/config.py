@@ -223,26 +223,41 @@ def _check_initial_state(scene, n, hx_variables, where, datum=0.0):
 
     if scene.dimension == 1:
         a, b = scene.domain
-        coords = (a + (np.arange(n) + 0.5) * (b - a) / n,)
+        blocks = [(a + (np.arange(n) + 0.5) * (b - a) / n,)]
     else:
         if datum:
             raise ConfigError(f"{where}: datum = {datum:g} is set, but scene {scene.name!r} is {scene.dimension}D; "
                               "the datum study is 1D only (remove datum)")
-        from swebench.core.scene import cell_grid
+        blocks = _cell_blocks(scene.domain, n)
+    for coords in blocks:
+        try:
+            state = scene.initial_state(*coords)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        h, z = state[0], state[-1]
+        dry_and_low = (h <= 0) & (z + datum <= 0)
+        if hx_variables and dry_and_low.any():
+            raised = f" (with datum = {datum:g})" if datum else ""
+            raise ConfigError(f"{where}: scene {scene.name!r} is dry with Z <= 0{raised} at "
+                              f"{point_label(coords, int(np.argmax(dry_and_low)))}; "
+                              "the (H, X) schemes need Z > 0 wherever h can vanish (shift the topography)")
 
-        _, _, centres = cell_grid(scene.domain, n)
-        coords = tuple(c.ravel() for c in np.meshgrid(*centres, indexing="ij"))
-    try:
-        state = scene.initial_state(*coords)
-    except ConfigError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
-    h, z = state[0], state[-1]
-    dry_and_low = (h <= 0) & (z + datum <= 0)
-    if hx_variables and dry_and_low.any():
-        raised = f" (with datum = {datum:g})" if datum else ""
-        raise ConfigError(f"{where}: scene {scene.name!r} is dry with Z <= 0{raised} at "
-                          f"{point_label(coords, int(np.argmax(dry_and_low)))}; "
-                          "the (H, X) schemes need Z > 0 wherever h can vanish (shift the topography)")
+
+#: Cells per block when a 2D initial state is checked: the check needs no more memory than
+#: this, whatever the run's size (the run's own memory is checked before it allocates).
+CHECK_BLOCK = 1_000_000
+
+
+def _cell_blocks(domain, n):
+    """The 2D cell centres of a run, as coordinate arrays of blocks of whole x-columns."""
+    import numpy as np
+
+    from swebench.core.scene import cell_grid
+
+    (nx, ny), _, (xc, yc) = cell_grid(domain, n)
+    step = max(1, CHECK_BLOCK // ny)
+    for start in range(0, nx, step):
+        yield tuple(c.ravel() for c in np.meshgrid(xc[start:start + step], yc, indexing="ij"))
 
 
 def _is_number(value) -> bool:

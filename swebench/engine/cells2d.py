@@ -16,7 +16,7 @@ import numpy as np
 from swebench.core.errors import ConfigError
 from swebench.core.result import Fields
 from swebench.core.scene import BOUNDARY_KINDS, Scene, cell_grid
-from swebench.engine import codegen
+from swebench.engine import codegen, memory
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
                                       _flags, _halvings, _integrator_flags, _plugins, _stop, finished_result,
                                       run_cost)
@@ -40,6 +40,7 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
     (nx, ny), (dx, dy), (xc, yc) = cell_grid(scene.domain, config.n)
+    check_memory_2d(nx, ny, flags["STAGES"], config.n)
     grid = CellGrid(nx, ny, scene)
     x, y = np.meshgrid(xc, yc, indexing="ij")
     h0, hu0, hv0, z0 = scene.initial_state(x.ravel(), y.ravel())
@@ -72,6 +73,23 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     faces_per_cell = ((nx + 1) * ny + nx * (ny + 1)) / n_cells
     cost = run_cost(t0, t1, t2, t3, int(diag[0]), n_cells, faces_per_cell, args, cpu_loop)
     return _result(config, scene, fields, diag, cost, grid, h0, area)
+
+
+#: Words per cell of the 2D loop's arrays: U, NEW (3 each), P (6), FX, FY (5 each), z, and
+#: START (3) with a multi-stage integrator; the set-up's temporaries are in PEAK_FACTOR.
+WORDS_PER_CELL_2D = 22
+
+
+def check_memory_2d(nx: int, ny: int, stages: int, n: int) -> None:
+    """Refuse, before it allocates, a 2D run whose arrays do not fit in the available memory
+    (the 1D estimate of the runner counts n cells, not n_x n_y)."""
+    cells = (nx + 2) * (ny + 2)
+    loop = memory.WORD * cells * (WORDS_PER_CELL_2D + (3 if stages > 1 else 0))
+    available = memory.available_bytes()
+    if available is not None and memory.PEAK_FACTOR * loop > available:
+        raise ConfigError(f"run: n = {n} gives {nx} x {ny} cells, which need about "
+                          f"{memory.PEAK_FACTOR * loop / 2**20:,.0f} MB, more than the {available / 2**20:,.0f} MB "
+                          "of memory available (MemAvailable); use a smaller n")
 
 
 class CellGrid:
