@@ -2,10 +2,10 @@
 the hydrostatic upwind scheme and the hydrostatic reconstruction dimension by dimension,
 results and studies in 2D.
 
-The default tests share two compiled 2D loops (hydrostatic upwind + HLL without dry cells,
-hydrostatic reconstruction + HLL with dry cells); every other combination (both schemes with
-every flux on both lakes, the integrators, the non-well-balanced source) is in a ``slow``
-test."""
+The default tests share two compiled 2D loops, hydrostatic upwind + HLL without and with dry
+cells (about 5 s of CPU each to compile; the scene battery of tests/test_check.py compiles
+the same two); every other combination (the hydrostatic reconstruction, every flux on both
+lakes, the integrators, the non-well-balanced source) is in a ``slow`` test."""
 
 from __future__ import annotations
 
@@ -140,7 +140,9 @@ def _dry_corner(x, y):
 # -- the lake at rest, conservation, symmetry ------------------------------------------------
 
 @pytest.mark.parametrize("scene, scheme", [("lake-immersed-2d", "hydrostatic-upwind"),
-                                           ("lake-island-2d", "hydrostatic-reconstruction")])
+                                           ("lake-island-2d", "hydrostatic-upwind"),
+                                           pytest.param("lake-island-2d", "hydrostatic-reconstruction",
+                                                        marks=pytest.mark.slow)])
 def test_the_lake_stays_at_rest_for_1000_steps(scene, scheme):
     assert_lake_at_rest(run2d(scene, scheme, n=16, steps=1000))
 

@@ -22,7 +22,7 @@ D_RESIDUAL = 11
 MAX_DT_HALVINGS = 30
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def fill_ghost(h, qn, qt, ghost, mirror, edge, kind, value, g, dry_tol):
     """One ghost cell from its mirror (spec section 8), with qn the discharge normal to the
     edge and qt the tangential one: a wall reverses qn, an inflow prescribes qn (and no qt),
