@@ -273,6 +273,7 @@ def assert_rows_are_the_1d_run(scene, scheme, n, t_end):
         np.testing.assert_allclose(two, np.repeat(one[:, None], two.shape[1], axis=1), rtol=1e-12, atol=0)
     assert np.max(np.abs(hv)) <= 1e-12 * np.max(np.abs(hu))
     assert r2.metrics["linf_q"] == pytest.approx(r1.metrics["linf_q"], rel=1e-12)
+    assert abs(r2.metrics["mass_balance"]) <= ROUND_OFF  # what crossed the four edges is accounted for
 
 
 @pytest.mark.parametrize("scene", ["goutal-tf", "goutal-tfs", "goutal-sf"])
