@@ -273,7 +273,9 @@ def assert_rows_are_the_1d_run(scene, scheme, n, t_end):
         np.testing.assert_allclose(two, np.repeat(one[:, None], two.shape[1], axis=1), rtol=1e-12, atol=0)
     assert np.max(np.abs(hv)) <= 1e-12 * np.max(np.abs(hu))
     assert r2.metrics["linf_q"] == pytest.approx(r1.metrics["linf_q"], rel=1e-12)
-    assert abs(r2.metrics["mass_balance"]) <= ROUND_OFF  # what crossed the four edges is accounted for
+    # What crossed the four edges is accounted for: the 1D run's balance, round-off summed over
+    # the steps (1.3e-12 for TF after 600 s, in 1D and 2D alike).
+    assert r2.metrics["mass_balance"] == pytest.approx(r1.metrics["mass_balance"], abs=1e-14)
 
 
 @pytest.mark.parametrize("scene", ["goutal-tf", "goutal-tfs", "goutal-sf"])
