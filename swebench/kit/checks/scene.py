@@ -15,6 +15,16 @@ Both satisfy the boundary data (``boundary-data``): inflow discharge, outflow de
 the outflow is subcritical, no discharge through a wall, equal values on periodic sides.
 Depths are compared relative to the largest depth h_s, discharges relative to h_s sqrt(g h_s)
 and heads relative to g h_s.
+
+2D scenes: the exact solution is checked on a grid of cell centres (finite, and the initial
+state at t = 0 for unsteady scenes); the steady-state and boundary-data checks are the 1D
+ones on lines of the box (rows y = const with q = hu, their ends the left and right edges;
+columns x = const with q = hv, their ends the bottom and top edges). These lines make up the
+2D steady state of a flow along one axis (or at rest), so a steady 2D scene whose exact
+solution has both discharge components skips the steady check with that reason (no
+built-in scene does). The
+smoke runs are those of the reference schemes that run in the scene's dimension (the
+particle scheme is 1D for now).
 """
 
 from __future__ import annotations
@@ -24,7 +34,9 @@ from typing import Iterator
 
 import numpy as np
 
-from swebench.kit.checks.report import (REFERENCE_SCHEMES, Item, Measure, _at_most)
+from swebench.core.geometry import point_label
+from swebench.core.scene import cell_grid
+from swebench.kit.checks.report import (REFERENCE_SCHEMES, CheckSkipped, Item, Measure, _at_most)
 from swebench.kit.checks.runs import _bind, smoke_run
 
 #: Cell centres of an even number of cells: never the domain's middle or other round points,
@@ -36,22 +48,92 @@ EXACT_TOL = 1e-10
 
 
 def exact_solution_finite(scene) -> Measure:
-    """The exact solution at t_end is finite with h >= 0 on 200 points."""
-    a, b = scene.domain
-    x = a + (np.arange(200) + 0.5) * (b - a) / 200
-    h, q = _values(scene.exact, x, scene.t_end)
-    ok = bool(np.all(np.isfinite(h)) and np.all(np.isfinite(q)) and np.all(h >= 0.0))
+    """The exact solution at t_end is finite with h >= 0 on 200 points (in 2D: on the cell
+    centres of 200 cells along the longest side)."""
+    coords = _points(scene, 200)
+    h, *q = _values(scene.exact, *coords, scene.t_end)
+    ok = bool(np.all(np.isfinite(h)) and all(np.all(np.isfinite(v)) for v in q) and np.all(h >= 0.0))
     return Measure(float(np.min(h)) if np.all(np.isfinite(h)) else math.nan, ok, "finite, min h >= 0")
 
 
-def _values(func, x, *args):
-    """(h, q) of a vectorised scene function, as float arrays the shape of x."""
-    return tuple(np.asarray(v, dtype=float) * np.ones_like(x) for v in func(x, *args))
+def _values(func, *args):
+    """(h, q) of a vectorised scene function ((h, hu, hv) in 2D), as float arrays the shape
+    of the first coordinate array; the trailing argument is the time, if any."""
+    return tuple(np.asarray(v, dtype=float) * np.ones_like(args[0]) for v in func(*args))
 
 
 def _centres(scene, n=POINTS):
     a, b = scene.domain
     return a + (np.arange(n) + 0.5) * (b - a) / n
+
+
+#: Cells along the longest side of a 2D scene where its exact solution is checked.
+POINTS_2D = 100
+
+
+def _points(scene, n=POINTS) -> tuple[np.ndarray, ...]:
+    """The coordinate arrays of n cell centres (1D) or of the cells of a run with
+    min(n, POINTS_2D) cells along the longest side (2D)."""
+    if scene.dimension == 1:
+        return (_centres(scene, n),)
+    _, _, centres = cell_grid(scene.domain, min(n, POINTS_2D))
+    return tuple(c.ravel() for c in np.meshgrid(*centres, indexing="ij"))
+
+
+#: Lines of a 2D scene the 1D checks run on, per axis (cell centres of this many cells).
+LINES = 5
+
+
+class _Line:
+    """A 2D scene along the line y = ``at`` (axis 0: x runs, q = hu) or x = ``at`` (axis 1:
+    y runs, q = hv), read by the 1D checks as a 1D scene: domain, exact(s, t) -> (h, q),
+    topography(s), g, t_end and the boundaries at the line's two ends."""
+
+    def __init__(self, scene, axis: int, at: float):
+        self.scene, self.axis, self.at = scene, axis, at
+        self.domain = (scene.domain.lower[axis], scene.domain.upper[axis])
+        self.g, self.t_end = scene.g, scene.t_end
+        self.left, self.right = (scene.left, scene.right) if axis == 0 else (scene.bottom, scene.top)
+        self.label = f"on y = {at:.6g}" if axis == 0 else f"on x = {at:.6g}"
+
+    def _coords(self, s):
+        s = np.asarray(s, dtype=float)
+        return (s, np.full_like(s, self.at)) if self.axis == 0 else (np.full_like(s, self.at), s)
+
+    def exact(self, s, t):
+        h, hu, hv = _values(self.scene.exact, *self._coords(s), t)
+        return (h, hu) if self.axis == 0 else (h, hv)
+
+    def topography(self, s):
+        return self.scene.topography(*self._coords(s))
+
+
+def _lines(scene) -> list[_Line]:
+    _, _, centres = cell_grid(scene.domain, LINES)
+    return [_Line(scene, axis, float(at)) for axis in (0, 1) for at in centres[1 - axis]]
+
+
+def _on_lines(check, skip_two_way=False):
+    """``check`` of a 1D scene; on a 2D one, the worst of ``check`` on its lines. With
+    ``skip_two_way`` (the steady check) it is skipped unless one discharge component of the
+    exact solution vanishes everywhere: then the 1D steady check on the rows and the columns
+    is the 2D steady state (with hv = 0, a row's q = hu and Bernoulli's head are the x
+    equations, and a column's q = 0 and constant h + Z the y momentum equation)."""
+    def on_scene(scene):
+        if scene.dimension == 1:
+            return check(scene)
+        if skip_two_way:
+            _, hu, hv = _values(scene.exact, *_points(scene), 0.0)
+            if np.any(hu != 0.0) and np.any(hv != 0.0):
+                raise CheckSkipped("the exact solution has both discharge components: the steady state of a "
+                                   "flow along one axis (or at rest) is checked on lines, a 2D flow is not")
+        measures = []
+        for line in _lines(scene):
+            m = check(line)
+            measures.append(Measure(m.value, m.ok, m.tolerance, f"{line.label}: {m.detail}"))
+        failing = [m for m in measures if not m.ok]
+        return max(failing or measures, key=lambda m: m.value)
+    return on_scene
 
 
 def _scales(scene, h):
@@ -80,15 +162,17 @@ class _Residuals:
 
 def exact_matches_initial(scene) -> Measure:
     """An unsteady scene's exact solution at t = 0 is its initial state (relative 1e-10)."""
-    x = _centres(scene)
-    h0, q0, _ = scene.initial_state(x)
-    h, q = _values(scene.exact, x, 0.0)
+    coords = _points(scene)
+    h0, *q0, _ = scene.initial_state(*coords)
+    h, *q = _values(scene.exact, *coords, 0.0)
     h_s, q_s = _scales(scene, h0)
     residuals = _Residuals()
-    for label, exact, initial, scale in (("h", h, h0, h_s), ("q", q, q0, q_s)):
+    labels = ("q",) if scene.dimension == 1 else ("hu", "hv")
+    for label, exact, initial, scale in (("h", h, h0, h_s), *zip(labels, q, q0, (q_s,) * len(q))):
         error = np.abs(exact - initial) / scale
         i = int(np.argmax(np.where(np.isnan(error), np.inf, error)))
-        residuals.see(error[i], f"{label} = {exact[i]:.6g} at t = 0, initial {label} = {initial[i]:.6g} at x = {x[i]:.6g}")
+        residuals.see(error[i], f"{label} = {exact[i]:.6g} at t = 0, initial {label} = {initial[i]:.6g} at "
+                                f"{point_label(coords, i)}")
     return residuals.measure()
 
 
@@ -171,7 +255,7 @@ def steady_residual(scene) -> Measure:
 
 
 def _has_boundary_data(scene) -> bool:
-    return any(side.kind in ("inflow", "outflow", "wall", "periodic") for side in (scene.left, scene.right))
+    return any(side.kind in ("inflow", "outflow", "wall", "periodic") for side in scene.boundaries)
 
 
 def boundary_data(scene) -> Measure:
@@ -203,10 +287,11 @@ def scene_battery(entry, registry) -> Iterator[Item]:
     if scene.exact is not None:
         yield Item("exact-solution", True, lambda: exact_solution_finite(scene))
         if scene.steady:
-            yield Item("steady-residual", True, lambda: steady_residual(scene))
+            yield Item("steady-residual", True, lambda: _on_lines(steady_residual, skip_two_way=True)(scene))
         else:
             yield Item("exact-matches-initial", True, lambda: exact_matches_initial(scene))
         if _has_boundary_data(scene):
-            yield Item("boundary-data", True, lambda: boundary_data(scene))
+            yield Item("boundary-data", True, lambda: _on_lines(boundary_data)(scene))
     for scheme in REFERENCE_SCHEMES.values():
-        yield Item(f"smoke[{scheme}]", True, _bind(smoke_run, registry, scene=entry.name, scheme=scheme))
+        if scene.dimension in registry.get("scheme", scheme).properties.get("dimensions", (1,)):
+            yield Item(f"smoke[{scheme}]", True, _bind(smoke_run, registry, scene=entry.name, scheme=scheme))
