@@ -1,5 +1,7 @@
 """The two schemes the talk compares (hybrid SPH-FV on particles, hydrostatic upwind FV on
-cells) and the hydrostatic reconstruction, a further well-balanced FV baseline (spec section 6)."""
+cells), the hydrostatic reconstruction, a further well-balanced FV baseline (spec section 6),
+and the fluctuation (f-wave) schemes on cells (docs/numerics.md, "Fluctuation (f-wave)
+schemes")."""
 
 from functools import partial
 
@@ -35,6 +37,29 @@ HYDROSTATIC_RECONSTRUCTION = Scheme(
 )
 
 
+FWAVE = Scheme(
+    name="fwave",
+    summary=("f-wave finite volumes on cells (Clawpack's solver: Roe-Einfeldt waves of the residual, trapezoidal "
+             "topography term); second order with a wave limiter (reconstruction)"),
+    discretisation="cells",
+    simulate=partial(simulate_cells, fwave="trapezoidal"),
+    defaults={"reconstruction": "none"},
+)
+
+FWAVE_BERNOULLI = Scheme(
+    name="fwave-bernoulli",
+    summary=("f-wave finite volumes on cells with the Bernoulli topography term: exact on every moving steady "
+             "state (same discharge and head); second order with a wave limiter (reconstruction)"),
+    discretisation="cells",
+    simulate=partial(simulate_cells, fwave="bernoulli"),
+    defaults={"reconstruction": "none"},
+)
+
+FWAVE_REFERENCE = ("Bale, LeVeque, Mitran & Rossmanith (2002) SIAM J. Sci. Comput. 24(3) 955-978; LeVeque (2002) "
+                   "Finite Volume Methods for Hyperbolic Problems, Cambridge University Press; George (2008) "
+                   "J. Comput. Phys. 227(6) 3089-3113")
+
+
 @swebench.hookimpl
 def swebench_register(registry):
     registry.add_scheme(SPH_WB, reference=("the talk 'A conservative well-balanced hybrid SPH scheme for the "
@@ -46,3 +71,8 @@ def swebench_register(registry):
                         reference=("Audusse, Bouchut, Bristeau, Klein & Perthame (2004) SIAM J. Sci. Comput. "
                                    "25(6) 2050-2065"), positive_with="positive flux", order=1,
                         well_balanced=True)
+    registry.add_scheme(FWAVE, reference=FWAVE_REFERENCE, positive_with="hydrostatic fallback at dry faces", order=1,
+                        well_balanced=True)
+    registry.add_scheme(FWAVE_BERNOULLI, reference=(FWAVE_REFERENCE + "; Noelle, Xing & Shu (2007) J. Comput. Phys. "
+                                                    "226(1) 29-58 (the equilibrium variables)"),
+                        positive_with="hydrostatic fallback at dry faces", order=1, well_balanced=True)

@@ -5,6 +5,10 @@
 # are unbound and their branches are compiled out).
 # STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
 # step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
+# FWAVE (compile-time): a fluctuation (f-wave) scheme on U = (h, hu), from _fwave.py (included
+# only then): its face pass writes fluxes seen from the left cell and HF = psi, so the update
+# below is U_i -= lam (A+delta_{i-1/2} + A-delta_{i+1/2}); with RECONSTRUCT, LeVeque's
+# second-order correction is added to the fluxes once dt is known (Euler only).
 
 D_STEPS = 0
 D_TIME = 1
@@ -24,6 +28,8 @@ def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF):
     """Fluxes at every face, and the face values the source needs: upwind (X, H) for the
     hydrostatic upwind scheme, the squared reconstructed depths (h_{f-}^2, h_{f+}^2) for the
     hydrostatic reconstruction. Returns the largest wave speed."""
+    if FWAVE:
+        return fwave_faces(H, Wq, z, g, dry_tol, FH, FQ, HF)  # H = h, Wq = hu on (h, hu)
     amax = 0.0
     for f in range(FH.size):
         if HYDROSTATIC_RECONSTRUCTION:
@@ -71,7 +77,9 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
     not_finite = False
     clamped = 0
     for i in range(1, n + 1):
-        if HYDROSTATIC_RECONSTRUCTION:
+        if FWAVE:
+            s = HF[i - 1]  # psi of face i - 1/2: the fluxes seen from cell i differ by it there
+        elif HYDROSTATIC_RECONSTRUCTION:
             # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
             s = 0.5 * g * (XF[i] - HF[i - 1])
         else:
@@ -172,6 +180,10 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
         if t + dt > t_end:
             dt = t_end - t
         for halving in range(MAX_DT_HALVINGS + 1):
+            if FWAVE:
+                if RECONSTRUCT:
+                    # The correction depends on dt: added (afresh on a retry) once dt is known.
+                    fwave_corrections(dt / dx, H, Wq, z, g, dry_tol, FH, FQ, HF)
             if STAGES == 1:
                 # cell_pass written out: called, its many arrays cost about 100 ns a step
                 # (10 % at N = 100), even with inline="always".
@@ -180,7 +192,9 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                 not_finite = False
                 clamped = 0
                 for i in range(1, n + 1):
-                    if HYDROSTATIC_RECONSTRUCTION:
+                    if FWAVE:
+                        s = HF[i - 1]  # psi of face i - 1/2 (see cell_pass)
+                    elif HYDROSTATIC_RECONSTRUCTION:
                         # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
                         s = 0.5 * g * (XF[i] - HF[i - 1])
                     else:

@@ -194,3 +194,136 @@ def hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z_l, z_r, g, dry_tol):
     rp_h = q_r - f_h
     rp_q = q_r * u_r + 0.5 * g * hs_r * hs_r - f_q
     return lm_h, lm_q, rp_h, rp_q, speed
+
+
+# ---- The cell loop's passes (finite volumes, _fv_loop.py under FWAVE) ----
+# Compile-time flags: PSI_BERNOULLI (Bernoulli psi, else trapezoidal), DRY (the scene has dry
+# areas: faces with a dry side take hydrostatic_fluctuations), RECONSTRUCT (LeVeque's
+# second-order correction with the limiter bound as limited_slope).
+# The loop's update is written as fluxes, h_i -= lam (FH[i] - FH[i-1]) and q_i -= lam (FQ[i] -
+# FQ[i-1]) - lam HF[i-1], with at face f the fluxes seen from its left cell,
+#     FH[f] = f_h(U_l) + A-delta_h,   FQ[f] = f_q(U_l) + A-delta_q   (+ the correction),
+# and HF[f] = F+_q - F-_q = f_q(U_r) - A+delta_q - f_q(U_l) - A-delta_q, which is psi for
+# the f-waves: this is U_i -= lam (A+delta_{i-1/2} + A-delta_{i+1/2}) with FH the numerical
+# mass flux, exactly conservative (docs/numerics.md).
+
+
+@njit(cache=True, inline="always")
+def dry_face(h_l, h_r, dry_tol):
+    """Whether a face takes the positive hydrostatic fallback instead of the f-waves."""
+    return DRY and (h_l <= dry_tol or h_r <= dry_tol)
+
+
+@njit(cache=True, inline="always")
+def face_psi(h_l, q_l, h_r, z_l, z_r, g, dry_tol):
+    """The pair's topography momentum psi_q of the compiled-in kind."""
+    if PSI_BERNOULLI:
+        return psi_bernoulli(h_l, q_l, z_l, z_r, g, dry_tol)
+    return psi_trapezoidal(h_l, h_r, z_l, z_r, g)
+
+
+@njit(cache=True)
+def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF):
+    """First-order f-wave fluxes (FH, FQ) and psi (HF) at every face of the state (h, q) with
+    its ghosts set; returns the largest wave speed (the time step's)."""
+    amax = 0.0
+    for f in range(FH.size):
+        h_l = h[f]
+        h_r = h[f + 1]
+        q_l = q[f] if h_l > dry_tol else 0.0
+        q_r = q[f + 1] if h_r > dry_tol else 0.0
+        fq_l = momentum_flux(h_l, q_l, g, dry_tol)
+        if dry_face(h_l, h_r, dry_tol):
+            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z[f], z[f + 1], g, dry_tol)
+            psi = (momentum_flux(h_r, q_r, g, dry_tol) - rp_q) - (fq_l + lm_q)
+        else:
+            psi = face_psi(h_l, q_l, h_r, z[f], z[f + 1], g, dry_tol)
+            lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h_l, q_l, h_r, q_r, psi, g, dry_tol)
+        FH[f] = q_l + lm_h
+        FQ[f] = fq_l + lm_q
+        HF[f] = psi
+        amax = max(amax, speed)
+    return amax
+
+
+@njit(cache=True, inline="always")
+def face_waves(f, h, q, z, HF, g, dry_tol):
+    """(beta1, beta2, s1, s2) of face f from its psi (HF[f], from fwave_faces); no waves at a
+    dry face or outside the faces."""
+    if f < 0 or f >= HF.size:
+        return 0.0, 0.0, 0.0, 0.0
+    h_l = h[f]
+    h_r = h[f + 1]
+    if dry_face(h_l, h_r, dry_tol):
+        return 0.0, 0.0, 0.0, 0.0
+    return fwave_strengths(h_l, q[f], h_r, q[f + 1], HF[f], g, dry_tol)
+
+
+@njit(cache=True, inline="always")
+def limited_strength(beta, s, beta_up, s_up):
+    """The wave beta (1, s) limited by the same family's wave at the upwind face, as Clawpack's
+    limiter: theta = (Z_up . Z) / (Z . Z), the upwind wave projected on this one, and
+    phi(theta) beta = limited_slope(theta beta, beta)."""
+    if beta == 0.0:
+        return 0.0
+    projected = beta_up * (1.0 + s_up * s) / (1.0 + s * s)
+    return limited_slope(projected, beta)
+
+
+@njit(cache=True, inline="always")
+def correction_part(beta, s, lam):
+    """The wave's share 1/2 sign(s) (1 - lam |s|) beta of the correction flux (h part; the q
+    part is s times it). sign(0) = +1, as Fortran's dsign in Clawpack's step1."""
+    sign = -1.0 if s < 0.0 else 1.0
+    return 0.5 * sign * (1.0 - lam * abs(s)) * beta
+
+
+@njit(cache=True)
+def fwave_corrections(lam, h, q, z, g, dry_tol, FH, FQ, HF):
+    """LeVeque's second-order correction added to the first-order fluxes of fwave_faces, for
+    this step's lam = dt/dx: F~ = 1/2 sum_k sign(s_k)(1 - lam |s_k|) Z~_k with the limited
+    f-waves Z~_k. The first-order fluxes are rebuilt from the waves, so that a retry with a
+    smaller dt starts afresh; dry faces keep their fallback flux and no correction. Waves are
+    computed once per face and carried along the sweep (the previous, this and the next face).
+    """
+    prev = face_waves(-1, h, q, z, HF, g, dry_tol)
+    here = face_waves(0, h, q, z, HF, g, dry_tol)
+    for f in range(FH.size):
+        after = face_waves(f + 1, h, q, z, HF, g, dry_tol)
+        beta1, beta2, s1, s2 = here
+        if not dry_face(h[f], h[f + 1], dry_tol):
+            # Family 1 and 2 at this face, each limited by its upwind face's wave.
+            if s1 > 0.0:
+                l1 = limited_strength(beta1, s1, prev[0], prev[2])
+            else:
+                l1 = limited_strength(beta1, s1, after[0], after[2])
+            if s2 > 0.0:
+                l2 = limited_strength(beta2, s2, prev[1], prev[3])
+            else:
+                l2 = limited_strength(beta2, s2, after[1], after[3])
+            c1 = correction_part(l1, s1, lam)
+            c2 = correction_part(l2, s2, lam)
+            q_l = q[f] if h[f] > dry_tol else 0.0
+            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+            FH[f] = q_l + lm_h + c1 + c2
+            FQ[f] = momentum_flux(h[f], q_l, g, dry_tol) + lm_q + c1 * s1 + c2 * s2
+        prev = here
+        here = after
+
+
+@njit(cache=True, inline="always")
+def left_going(beta1, beta2, s1, s2):
+    """A-delta = the waves with s_k < 0 (half of one with s_k = 0), as fwave_fluctuations."""
+    lm_h = 0.0
+    lm_q = 0.0
+    if s1 < 0.0:
+        lm_h += beta1
+        lm_q += beta1 * s1
+    elif s1 == 0.0:
+        lm_h += 0.5 * beta1
+    if s2 < 0.0:
+        lm_h += beta2
+        lm_q += beta2 * s2
+    elif s2 == 0.0:
+        lm_h += 0.5 * beta2
+    return lm_h, lm_q

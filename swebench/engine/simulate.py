@@ -161,18 +161,26 @@ def _particle_quality(pairs, ghosted) -> dict:
     return {"closure_defect": closure, "consistency_defect": consistency}
 
 
-def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False) -> RunResult:
+def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False, fwave: str | None = None) -> RunResult:
     """A finite-volume scheme on n cells with one ghost cell per side: hydrostatic upwind
-    (spec section 5) or, with ``reconstruction``, the hydrostatic reconstruction of Audusse
-    et al. (2004) on (h, hu) with the run's flux (spec section 6)."""
+    (spec section 5); with ``reconstruction``, the hydrostatic reconstruction of Audusse
+    et al. (2004) on (h, hu) with the run's flux (spec section 6); with ``fwave`` =
+    "trapezoidal" or "bernoulli", the f-wave scheme with that topography term, second order
+    with the run's reconstruction (docs/numerics.md, "Fluctuation (f-wave) schemes")."""
     t0 = time.perf_counter()
-    if reconstruction:
+    templates = ("_common.py", "_fv_loop.py")
+    if fwave is not None:
+        plugins, flags = _fwave_plugins(config, registry, fwave)
+        flags.update(HX_VARIABLES=False, DRY=bool(scene.dry))
+        templates += ("_fwave.py",)
+    elif reconstruction:
         plugins = {"flux": registry.get("flux", config.flux).obj}
         flags = {"HX_VARIABLES": False, "DRY": bool(scene.dry)}
     else:
         flux, pair, source_entry = _plugins(config, registry)
         plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
         flags = _flags(scene, source_entry)
+    flags["FWAVE"] = fwave is not None
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
     a, b = scene.domain.interval
@@ -192,7 +200,7 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
-    module = codegen.build(("_common.py", "_fv_loop.py"), plugins, flags, compiled=config.compiled)
+    module = codegen.build(templates, plugins, flags, compiled=config.compiled)
     scratch = [np.zeros(n + 2) for _ in range(4)] + [np.zeros(n + 1) for _ in range(4)] + [np.zeros(n + 2), np.zeros(n + 2)]
     scratch += _stage_arrays(config, registry, n + 2)
     diag = np.zeros(N_DIAG)
@@ -208,6 +216,24 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
     fields = Fields(xr.copy(), h[1:-1].copy(), q[1:-1].copy(), z0.copy(), np.full(n, dx))
     cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, (n + 1) / n, args, cpu_loop)
     return _result(config, scene, fields, diag, cost, 1, h0, np.full(n, dx))
+
+
+FWAVE_PSI = ("trapezoidal", "bernoulli")
+
+
+def _fwave_plugins(config, registry, psi: str) -> tuple[dict, dict]:
+    """The f-wave scheme's roles and flags: the topography term ``psi`` (one of FWAVE_PSI)
+    and the run's reconstruction, whose limiter limits the waves of the second-order
+    correction (a Lax-Wendroff-type step: one Euler stage only)."""
+    if psi not in FWAVE_PSI:
+        raise ConfigError(f"f-wave scheme {config.scheme!r}: psi {psi!r} is not one of {', '.join(FWAVE_PSI)}")
+    plugins, flags = reconstruction_plugins(config, registry)
+    if flags["RECONSTRUCT"] and registry.get("integrator", config.integrator).obj.stages > 1:
+        raise ConfigError(f"scheme {config.scheme!r}: reconstruction = {config.reconstruction!r} is the wave-propagation "
+                          f"correction, second order in one Euler stage; integrator {config.integrator!r} is not "
+                          "allowed with it (use integrator = \"euler\", or reconstruction = \"none\" with any integrator)")
+    flags["PSI_BERNOULLI"] = psi == "bernoulli"
+    return plugins, flags
 
 
 def neighbour_layout(nb) -> dict:

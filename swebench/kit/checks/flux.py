@@ -338,9 +338,11 @@ def flux_battery(entry, registry) -> Iterator[Item]:
             yield Item(f"lake-at-rest[{lake}, {source.name}]", True, _bind(
                 lake_at_rest, registry, scene=lake, scheme=scheme, flux=entry.name, source=source.name),
                 engine=True)
-    # Schemes whose source is built in (no source plugin) and declared well-balanced.
+    # Schemes whose source is built in (no source plugin), that take a flux (the f-wave schemes
+    # have their own solver) and are declared well-balanced.
     for scheme in registry.entries("scheme"):
-        if "source" in scheme.properties["defaults"] or not scheme.properties.get("well_balanced"):
+        defaults = scheme.properties["defaults"]
+        if "source" in defaults or "flux" not in defaults or not scheme.properties.get("well_balanced"):
             continue
         for lake in LAKES:
             yield Item(f"lake-at-rest[{lake}, {scheme.name}]", True, _bind(
