@@ -29,7 +29,7 @@ def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF):
     hydrostatic upwind scheme, the squared reconstructed depths (h_{f-}^2, h_{f+}^2) for the
     hydrostatic reconstruction. Returns the largest wave speed."""
     if FWAVE:
-        return fwave_faces(H, Wq, z, g, dry_tol, FH, FQ, HF)  # H = h, Wq = hu on (h, hu)
+        return fwave_faces(H, Wq, z, g, dry_tol, FH, FQ, HF, XF)  # H = h, Wq = hu on (h, hu)
     amax = 0.0
     for f in range(FH.size):
         if HYDROSTATIC_RECONSTRUCTION:
@@ -183,7 +183,7 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             if FWAVE:
                 if RECONSTRUCT:
                     # The correction depends on dt: added (afresh on a retry) once dt is known.
-                    fwave_corrections(dt / dx, H, Wq, z, g, dry_tol, FH, FQ, HF)
+                    fwave_corrections(dt / dx, H, Wq, g, dry_tol, FH, FQ, HF, XF)
             if STAGES == 1:
                 # cell_pass written out: called, its many arrays cost about 100 ns a step
                 # (10 % at N = 100), even with inline="always".

@@ -209,23 +209,70 @@ def hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z_l, z_r, g, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def dry_face(h_l, h_r, dry_tol):
-    """Whether a face takes the positive hydrostatic fallback instead of the f-waves."""
-    return DRY and (h_l <= dry_tol or h_r <= dry_tol)
+def middle_depths_positive(h_l, h_r, beta1, beta2, s1, s2):
+    """Whether the depths between the waves are >= 0: walking from h_l across the left-going
+    waves (a wave Z_k = beta_k (1, s_k) is the state jump beta_k / s_k in h), and back from
+    h_r across the right-going ones. With them the cell update is a convex combination of
+    h_i and those depths under lam (|s1| + |s2|) <= 1, so the f-wave face keeps h >= 0."""
+    if s1 < 0.0 and s2 > 0.0:
+        return h_l + beta1 / s1 >= 0.0 and h_r - beta2 / s2 >= 0.0
+    if s1 > 0.0:
+        h_mid = h_r - beta2 / s2
+        return h_mid >= 0.0 and h_mid - beta1 / s1 >= 0.0
+    if s2 < 0.0:
+        h_mid = h_l + beta1 / s1
+        return h_mid >= 0.0 and h_mid + beta2 / s2 >= 0.0
+    return False  # a wave of speed 0: only at a dry side
+
+
+@njit(cache=True, inline="always")
+def dry_face(h_l, h_r, beta1, beta2, s1, s2, dry_tol):
+    """Whether a face takes the positive hydrostatic fallback instead of the f-waves: in a
+    scene with dry areas (DRY), where a side is dry or a depth between the waves would be
+    negative."""
+    if not DRY:
+        return False
+    if h_l <= dry_tol or h_r <= dry_tol:
+        return True
+    return not middle_depths_positive(h_l, h_r, beta1, beta2, s1, s2)
+
+
+@njit(cache=True, inline="always")
+def bernoulli_reaches(h_l, q, z_l, z_r, g, dry_tol):
+    """Whether the left state's Bernoulli curve has a depth at z_r: its head is at least the
+    critical head there (always true for a still or dry left side, whose fallback is the
+    hydrostatic depth)."""
+    q2 = q * q
+    h_crit = (q2 / g) ** (1.0 / 3.0)
+    if h_l <= dry_tol or h_crit <= dry_tol or z_r == z_l:
+        return True
+    return 0.5 * q2 / (h_l * h_l) + g * (h_l + z_l - z_r) > 1.5 * g * h_crit
+
+
+@njit(cache=True, inline="always")
+def psi_bernoulli_or_trapezoidal(h_l, q_l, h_r, z_l, z_r, g, dry_tol):
+    """psi_bernoulli where the left state's Bernoulli curve reaches z_r, else the
+    trapezoidal psi: the critical-depth fallback puts O(1) momentum, not O(dz), into a face
+    whose flow cannot pass the step steadily (a moving shore), while the trapezoidal rule
+    stays consistent there."""
+    if bernoulli_reaches(h_l, q_l, z_l, z_r, g, dry_tol):
+        return psi_bernoulli(h_l, q_l, z_l, z_r, g, dry_tol)
+    return psi_trapezoidal(h_l, h_r, z_l, z_r, g)
 
 
 @njit(cache=True, inline="always")
 def face_psi(h_l, q_l, h_r, z_l, z_r, g, dry_tol):
     """The pair's topography momentum psi_q of the compiled-in kind."""
     if PSI_BERNOULLI:
-        return psi_bernoulli(h_l, q_l, z_l, z_r, g, dry_tol)
+        return psi_bernoulli_or_trapezoidal(h_l, q_l, h_r, z_l, z_r, g, dry_tol)
     return psi_trapezoidal(h_l, h_r, z_l, z_r, g)
 
 
 @njit(cache=True)
-def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF):
+def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF, FALLBACK):
     """First-order f-wave fluxes (FH, FQ) and psi (HF) at every face of the state (h, q) with
-    its ghosts set; returns the largest wave speed (the time step's)."""
+    its ghosts set, and FALLBACK[f] = 1 where the face took the hydrostatic fallback (else 0);
+    returns the largest wave speed (the time step's)."""
     amax = 0.0
     for f in range(FH.size):
         h_l = h[f]
@@ -233,12 +280,16 @@ def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF):
         q_l = q[f] if h_l > dry_tol else 0.0
         q_r = q[f + 1] if h_r > dry_tol else 0.0
         fq_l = momentum_flux(h_l, q_l, g, dry_tol)
-        if dry_face(h_l, h_r, dry_tol):
+        psi = face_psi(h_l, q_l, h_r, z[f], z[f + 1], g, dry_tol)
+        beta1, beta2, s1, s2 = fwave_strengths(h_l, q_l, h_r, q_r, psi, g, dry_tol)
+        if dry_face(h_l, h_r, beta1, beta2, s1, s2, dry_tol):
             lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z[f], z[f + 1], g, dry_tol)
             psi = (momentum_flux(h_r, q_r, g, dry_tol) - rp_q) - (fq_l + lm_q)
+            FALLBACK[f] = 1.0
         else:
-            psi = face_psi(h_l, q_l, h_r, z[f], z[f + 1], g, dry_tol)
-            lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h_l, q_l, h_r, q_r, psi, g, dry_tol)
+            FALLBACK[f] = 0.0
+            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+            speed = max(abs(s1), abs(s2))
         FH[f] = q_l + lm_h
         FQ[f] = fq_l + lm_q
         HF[f] = psi
@@ -247,16 +298,12 @@ def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF):
 
 
 @njit(cache=True, inline="always")
-def face_waves(f, h, q, z, HF, g, dry_tol):
-    """(beta1, beta2, s1, s2) of face f from its psi (HF[f], from fwave_faces); no waves at a
-    dry face or outside the faces."""
-    if f < 0 or f >= HF.size:
+def face_waves(f, h, q, HF, FALLBACK, g, dry_tol):
+    """(beta1, beta2, s1, s2) of face f from its psi (HF[f], from fwave_faces), the same as
+    fwave_faces computed; no waves at a fallback face or outside the faces."""
+    if f < 0 or f >= HF.size or FALLBACK[f] != 0.0:
         return 0.0, 0.0, 0.0, 0.0
-    h_l = h[f]
-    h_r = h[f + 1]
-    if dry_face(h_l, h_r, dry_tol):
-        return 0.0, 0.0, 0.0, 0.0
-    return fwave_strengths(h_l, q[f], h_r, q[f + 1], HF[f], g, dry_tol)
+    return fwave_strengths(h[f], q[f], h[f + 1], q[f + 1], HF[f], g, dry_tol)
 
 
 @njit(cache=True, inline="always")
@@ -279,19 +326,19 @@ def correction_part(beta, s, lam):
 
 
 @njit(cache=True)
-def fwave_corrections(lam, h, q, z, g, dry_tol, FH, FQ, HF):
+def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK):
     """LeVeque's second-order correction added to the first-order fluxes of fwave_faces, for
     this step's lam = dt/dx: F~ = 1/2 sum_k sign(s_k)(1 - lam |s_k|) Z~_k with the limited
     f-waves Z~_k. The first-order fluxes are rebuilt from the waves, so that a retry with a
-    smaller dt starts afresh; dry faces keep their fallback flux and no correction. Waves are
+    smaller dt starts afresh; fallback faces keep their flux and get no correction. Waves are
     computed once per face and carried along the sweep (the previous, this and the next face).
     """
-    prev = face_waves(-1, h, q, z, HF, g, dry_tol)
-    here = face_waves(0, h, q, z, HF, g, dry_tol)
+    prev = face_waves(-1, h, q, HF, FALLBACK, g, dry_tol)
+    here = face_waves(0, h, q, HF, FALLBACK, g, dry_tol)
     for f in range(FH.size):
-        after = face_waves(f + 1, h, q, z, HF, g, dry_tol)
+        after = face_waves(f + 1, h, q, HF, FALLBACK, g, dry_tol)
         beta1, beta2, s1, s2 = here
-        if not dry_face(h[f], h[f + 1], dry_tol):
+        if FALLBACK[f] == 0.0:
             # Family 1 and 2 at this face, each limited by its upwind face's wave.
             if s1 > 0.0:
                 l1 = limited_strength(beta1, s1, prev[0], prev[2])
