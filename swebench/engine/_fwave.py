@@ -325,18 +325,42 @@ def correction_part(beta, s, lam):
     return 0.5 * sign * (1.0 - lam * abs(s)) * beta
 
 
+@njit(cache=True, inline="always")
+def first_order_mass_flux(f, h, q, waves, FH, FALLBACK, dry_tol):
+    """FH[f] of fwave_faces, from face f's waves (a fallback face's FH is never corrected)."""
+    if FALLBACK[f] != 0.0:
+        return FH[f]
+    beta1, beta2, s1, s2 = waves
+    lm_h, _ = left_going(beta1, beta2, s1, s2)
+    return (q[f] if h[f] > dry_tol else 0.0) + lm_h
+
+
+@njit(cache=True, inline="always")
+def drain_limit(lam, h_first_order):
+    """The largest correction mass flux that may leave a cell: half its first-order depth
+    (per unit lam), so that with a correction at each of its two faces it keeps h >= 0."""
+    return 0.5 * max(h_first_order, 0.0) / lam
+
+
 @njit(cache=True)
 def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK):
     """LeVeque's second-order correction added to the first-order fluxes of fwave_faces, for
     this step's lam = dt/dx: F~ = 1/2 sum_k sign(s_k)(1 - lam |s_k|) Z~_k with the limited
     f-waves Z~_k. The first-order fluxes are rebuilt from the waves, so that a retry with a
-    smaller dt starts afresh; fallback faces keep their flux and get no correction. Waves are
+    smaller dt starts afresh; fallback faces keep their flux and get no correction. A face's
+    correction is scaled down where its mass flux would take more than half of the first-order
+    depth of the real cell it leaves (positivity: Lax-Wendroff-type corrections are not positive
+    near dry or nearly dry cells; on smooth wet flows the scaling is inactive). Waves are
     computed once per face and carried along the sweep (the previous, this and the next face).
     """
+    n_faces = FH.size
     prev = face_waves(-1, h, q, HF, FALLBACK, g, dry_tol)
     here = face_waves(0, h, q, HF, FALLBACK, g, dry_tol)
-    for f in range(FH.size):
+    mass_prev = 0.0  # face -1 does not exist: cell 0 is a ghost and is never limited
+    mass_here = first_order_mass_flux(0, h, q, here, FH, FALLBACK, dry_tol)
+    for f in range(n_faces):
         after = face_waves(f + 1, h, q, HF, FALLBACK, g, dry_tol)
+        mass_after = first_order_mass_flux(f + 1, h, q, after, FH, FALLBACK, dry_tol) if f + 1 < n_faces else 0.0
         beta1, beta2, s1, s2 = here
         if FALLBACK[f] == 0.0:
             # Family 1 and 2 at this face, each limited by its upwind face's wave.
@@ -350,12 +374,27 @@ def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK):
                 l2 = limited_strength(beta2, s2, after[1], after[3])
             c1 = correction_part(l1, s1, lam)
             c2 = correction_part(l2, s2, lam)
+            c_h = c1 + c2
+            # The real cell the correction's mass leaves: f (left) if c_h > 0, f + 1 otherwise.
+            if c_h > 0.0 and f >= 1:
+                limit = drain_limit(lam, h[f] - lam * (mass_here - mass_prev))
+            elif c_h < 0.0 and f + 1 < n_faces:
+                limit = drain_limit(lam, h[f + 1] - lam * (mass_after - mass_here))
+            else:
+                limit = abs(c_h)
+            if abs(c_h) > limit:
+                scale = limit / abs(c_h)
+                c1 *= scale
+                c2 *= scale
+                c_h = c1 + c2
             q_l = q[f] if h[f] > dry_tol else 0.0
             lm_h, lm_q = left_going(beta1, beta2, s1, s2)
-            FH[f] = q_l + lm_h + c1 + c2
+            FH[f] = q_l + lm_h + c_h
             FQ[f] = momentum_flux(h[f], q_l, g, dry_tol) + lm_q + c1 * s1 + c2 * s2
         prev = here
         here = after
+        mass_prev = mass_here
+        mass_here = mass_after
 
 
 @njit(cache=True, inline="always")
