@@ -144,3 +144,91 @@ def test_compiled_functions_match_the_python_ones(fw):
         assert compiled.fwave_fluctuations(h_l, q_l, h_r, q_r, psi, G, DRY_TOL) == \
             fw.fwave_fluctuations(h_l, q_l, h_r, q_r, psi, G, DRY_TOL)
     assert compiled.bernoulli_depth(0.4, 1.53, 0.2, 0.0, G, DRY_TOL) == fw.bernoulli_depth(0.4, 1.53, 0.2, 0.0, G, DRY_TOL)
+
+
+# -- the schemes on cells -----------------------------------------------------------------------
+# Default tests reuse few compiled combinations (Euler, first order, wet scenes: those the scheme
+# battery compiles anyway; one with dry areas; one second order); the issue's full measurements
+# (N = 200, t = 600 s, every hard scene, convergence, PyClaw) are marked slow.
+
+from swebench.core.config import RunConfig  # noqa: E402
+from swebench.core.errors import ConfigError  # noqa: E402
+from swebench.runner.run import run  # noqa: E402
+
+from test_well_balanced import lake_deviation  # noqa: E402
+
+SCHEMES = ("fwave", "fwave-bernoulli")
+ROUND_OFF = 1e-12
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_subcritical_bump_keeps_the_discharge_exactly(registry, scheme):
+    # t = 600 s, the scene's end: about 18 000 steps at N = 50 (a steady_tol stop would leave
+    # a slow mode of 4e-11 in h).
+    result = run(RunConfig(scene="goutal-sf", scheme=scheme, n=50), registry)
+    assert result.ok and result.metrics["residual"] < 1e-12
+    assert result.metrics["linf_q"] <= 1e-10
+    assert abs(result.metrics["mass_balance"]) < 1e-12
+    if scheme == "fwave-bernoulli":
+        # Its discrete steady state is the exact Bernoulli relation: the depth too.
+        assert result.metrics["l1_h"] <= 1e-12
+    else:
+        # The trapezoidal psi's steady state is the Bernoulli relation to O(dx^2) only.
+        assert 1e-5 < result.metrics["l1_h"] < 1e-3
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("scene", ["lake-immersed", "lake-wavy"])
+def test_keeps_the_lake_at_rest(registry, scheme, scene):
+    q_max, surface = lake_deviation(registry, scene=scene, scheme=scheme, n=80)
+    assert q_max < ROUND_OFF and surface < ROUND_OFF
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_conserves_mass_in_a_closed_box(registry, scheme):
+    scene = registry.get("scene", "closed-bump").obj
+    result = run(RunConfig(scene="closed-bump", scheme=scheme, n=100, steps=300), registry)
+    h0 = scene.initial_state(result.fields.x)[0]
+    assert abs(np.sum(result.fields.h - h0) / np.sum(h0)) < ROUND_OFF
+    assert np.abs(result.fields.q).max() > 1e-4  # the hump moves: not a test at rest
+
+
+def test_emerged_lake_and_dry_bed_dam_break_with_the_fallback(registry):
+    # One compiled combination with dry areas: the emerged lake stays at rest (the hydrostatic
+    # fallback at the shore), and Ritter's dry-bed dam break stays positive, conserving mass.
+    q_max, surface = lake_deviation(registry, scene="lake-emerged", scheme="fwave-bernoulli", n=80)
+    assert q_max < ROUND_OFF and surface < ROUND_OFF
+    result = run(RunConfig(scene="ritter", scheme="fwave-bernoulli", n=100), registry)
+    assert result.ok, result.reason
+    assert result.fields.h.min() >= 0.0 and abs(result.metrics["mass_balance"]) < ROUND_OFF
+    assert result.metrics["l1_h"] < 0.02
+
+
+def smooth_errors(registry, scheme, reconstruction, ns, fine):
+    """L1(h) against the cell averages of a fine run of the same scheme on flat-periodic."""
+    reference = run(RunConfig(scene="flat-periodic", scheme=scheme, n=fine, reconstruction=reconstruction),
+                    registry).fields.h
+    errors = []
+    for n in ns:
+        h = run(RunConfig(scene="flat-periodic", scheme=scheme, n=n, reconstruction=reconstruction), registry).fields.h
+        errors.append(np.abs(h - reference.reshape(n, fine // n).mean(axis=1)).sum() / n)
+    return np.array(errors)
+
+
+def test_second_order_with_the_wave_limiter(registry):
+    # mc: the first-order scheme's EOC is 1.0 here, the corrected one's about 2.
+    errors = smooth_errors(registry, "fwave", "mc", (50, 100, 200), 800)
+    eocs = np.log2(errors[:-1] / errors[1:])
+    assert np.all(eocs >= 1.8), (errors, eocs)
+    # A moving steady state: every wave vanishes, so does the correction; still exact.
+    result = run(RunConfig(scene="goutal-sf", scheme="fwave", n=50, reconstruction="mc", steady_tol=1e-12), registry)
+    assert result.ok and result.metrics["linf_q"] <= 1e-10 and abs(result.metrics["mass_balance"]) < ROUND_OFF
+
+
+def test_configuration_errors(registry):
+    RunConfig(scene="goutal-tf", scheme="fwave", n=50, integrator="ssp-rk2").resolve(registry)
+    with pytest.raises(ConfigError, match="flux is set"):
+        RunConfig(scene="goutal-tf", scheme="fwave", n=50, flux="hll").resolve(registry)
+    with pytest.raises(ConfigError, match="one Euler stage"):
+        run(RunConfig(scene="goutal-tf", scheme="fwave-bernoulli", n=50, reconstruction="mc", integrator="ssp-rk2"),
+            registry)

@@ -298,9 +298,16 @@ def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF, FALLBACK):
 
 
 @njit(cache=True, inline="always")
-def face_waves(f, h, q, HF, FALLBACK, g, dry_tol):
+def face_waves(f, h, q, HF, FALLBACK, g, dry_tol, periodic):
     """(beta1, beta2, s1, s2) of face f from its psi (HF[f], from fwave_faces), the same as
-    fwave_faces computed; no waves at a fallback face or outside the faces."""
+    fwave_faces computed; no waves at a fallback face. Beyond the faces (f = -1 or n + 1, the
+    upwind faces of the boundary faces): the periodic image (faces 0 and n are the same face),
+    else no wave, as Clawpack's zero-order extrapolation of two ghost cells gives (the boundary
+    face's wave from outside is then not corrected)."""
+    if periodic and f < 0:
+        f += HF.size - 1
+    elif periodic and f >= HF.size:
+        f -= HF.size - 1
     if f < 0 or f >= HF.size or FALLBACK[f] != 0.0:
         return 0.0, 0.0, 0.0, 0.0
     return fwave_strengths(h[f], q[f], h[f + 1], q[f + 1], HF[f], g, dry_tol)
@@ -343,7 +350,7 @@ def drain_limit(lam, h_first_order):
 
 
 @njit(cache=True)
-def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK):
+def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK, periodic):
     """LeVeque's second-order correction added to the first-order fluxes of fwave_faces, for
     this step's lam = dt/dx: F~ = 1/2 sum_k sign(s_k)(1 - lam |s_k|) Z~_k with the limited
     f-waves Z~_k. The first-order fluxes are rebuilt from the waves, so that a retry with a
@@ -354,12 +361,12 @@ def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK):
     computed once per face and carried along the sweep (the previous, this and the next face).
     """
     n_faces = FH.size
-    prev = face_waves(-1, h, q, HF, FALLBACK, g, dry_tol)
-    here = face_waves(0, h, q, HF, FALLBACK, g, dry_tol)
+    prev = face_waves(-1, h, q, HF, FALLBACK, g, dry_tol, periodic)
+    here = face_waves(0, h, q, HF, FALLBACK, g, dry_tol, periodic)
     mass_prev = 0.0  # face -1 does not exist: cell 0 is a ghost and is never limited
     mass_here = first_order_mass_flux(0, h, q, here, FH, FALLBACK, dry_tol)
     for f in range(n_faces):
-        after = face_waves(f + 1, h, q, HF, FALLBACK, g, dry_tol)
+        after = face_waves(f + 1, h, q, HF, FALLBACK, g, dry_tol, periodic)
         mass_after = first_order_mass_flux(f + 1, h, q, after, FH, FALLBACK, dry_tol) if f + 1 < n_faces else 0.0
         beta1, beta2, s1, s2 = here
         if FALLBACK[f] == 0.0:
