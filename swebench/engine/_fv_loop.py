@@ -183,7 +183,8 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             if FWAVE:
                 if RECONSTRUCT:
                     # The correction depends on dt: added (afresh on a retry) once dt is known.
-                    fwave_corrections(dt / dx, H, Wq, g, dry_tol, FH, FQ, HF, XF, kinds[0] == PERIODIC)
+                    # X, C (free after the f-wave face pass) and h_n, q_n (one Euler stage) hold the waves.
+                    fwave_corrections(dt / dx, H, Wq, g, dry_tol, FH, FQ, HF, XF, kinds[0] == PERIODIC, X, C, h_n, q_n)
             if STAGES == 1:
                 # cell_pass written out: called, its many arrays cost about 100 ns a step
                 # (10 % at N = 100), even with inline="always".

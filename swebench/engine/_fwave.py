@@ -332,76 +332,72 @@ def correction_part(beta, s, lam):
     return 0.5 * sign * (1.0 - lam * abs(s)) * beta
 
 
-@njit(cache=True, inline="always")
-def first_order_mass_flux(f, h, q, waves, FH, FALLBACK, dry_tol):
-    """FH[f] of fwave_faces, from face f's waves (a fallback face's FH is never corrected)."""
-    if FALLBACK[f] != 0.0:
-        return FH[f]
-    beta1, beta2, s1, s2 = waves
-    lm_h, _ = left_going(beta1, beta2, s1, s2)
-    return (q[f] if h[f] > dry_tol else 0.0) + lm_h
-
-
-@njit(cache=True, inline="always")
-def drain_limit(lam, h_first_order):
-    """The largest correction mass flux that may leave a cell: half its first-order depth
-    (per unit lam), so that with a correction at each of its two faces it keeps h >= 0."""
-    return 0.5 * max(h_first_order, 0.0) / lam
-
-
 @njit(cache=True)
-def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK, periodic):
+def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK, periodic, B1, B2, S1, S2):
     """LeVeque's second-order correction added to the first-order fluxes of fwave_faces, for
     this step's lam = dt/dx: F~ = 1/2 sum_k sign(s_k)(1 - lam |s_k|) Z~_k with the limited
     f-waves Z~_k. The first-order fluxes are rebuilt from the waves, so that a retry with a
     smaller dt starts afresh; fallback faces keep their flux and get no correction. A face's
     correction is scaled down where its mass flux would take more than half of the first-order
     depth of the real cell it leaves (positivity: Lax-Wendroff-type corrections are not positive
-    near dry or nearly dry cells; on smooth wet flows the scaling is inactive). Waves are
-    computed once per face and carried along the sweep (the previous, this and the next face).
+    near dry or nearly dry cells; on smooth wet flows the scaling is inactive).
+    B1, B2, S1, S2 (n + 2 each) receive the waves of faces -1..n at indices 0..n + 1.
     """
     n_faces = FH.size
-    prev = face_waves(-1, h, q, HF, FALLBACK, g, dry_tol, periodic)
-    here = face_waves(0, h, q, HF, FALLBACK, g, dry_tol, periodic)
-    mass_prev = 0.0  # face -1 does not exist: cell 0 is a ghost and is never limited
-    mass_here = first_order_mass_flux(0, h, q, here, FH, FALLBACK, dry_tol)
+    # Two plain sweeps (waves, then corrections) run faster than one carrying the neighbours,
+    # and the faces beyond the ends are kept out of the first (no index can be negative there).
     for f in range(n_faces):
-        after = face_waves(f + 1, h, q, HF, FALLBACK, g, dry_tol, periodic)
-        mass_after = first_order_mass_flux(f + 1, h, q, after, FH, FALLBACK, dry_tol) if f + 1 < n_faces else 0.0
-        beta1, beta2, s1, s2 = here
         if FALLBACK[f] == 0.0:
-            # Family 1 and 2 at this face, each limited by its upwind face's wave.
-            if s1 > 0.0:
-                l1 = limited_strength(beta1, s1, prev[0], prev[2])
-            else:
-                l1 = limited_strength(beta1, s1, after[0], after[2])
-            if s2 > 0.0:
-                l2 = limited_strength(beta2, s2, prev[1], prev[3])
-            else:
-                l2 = limited_strength(beta2, s2, after[1], after[3])
-            c1 = correction_part(l1, s1, lam)
-            c2 = correction_part(l2, s2, lam)
+            beta1, beta2, s1, s2 = fwave_strengths(h[f], q[f], h[f + 1], q[f + 1], HF[f], g, dry_tol)
+            # The first-order fluxes, rebuilt (FH, FQ of fwave_faces).
+            q_l = q[f] if h[f] > dry_tol else 0.0
+            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+            FH[f] = q_l + lm_h
+            FQ[f] = momentum_flux(h[f], q_l, g, dry_tol) + lm_q
+        else:
+            beta1 = beta2 = s1 = s2 = 0.0
+        B1[f + 1] = beta1
+        B2[f + 1] = beta2
+        S1[f + 1] = s1
+        S2[f + 1] = s2
+    for f in (-1, n_faces):
+        beta1, beta2, s1, s2 = face_waves(f, h, q, HF, FALLBACK, g, dry_tol, periodic)
+        B1[f + 1] = beta1
+        B2[f + 1] = beta2
+        S1[f + 1] = s1
+        S2[f + 1] = s2
+    # The first-order mass fluxes of faces f - 1, f, f + 1 (FH[f] is corrected at face f).
+    mass_prev = 0.0
+    mass_after = FH[0]
+    for f in range(n_faces):
+        mass_here = mass_after
+        mass_after = FH[f + 1] if f + 1 < n_faces else 0.0
+        if FALLBACK[f] == 0.0:
+            # Family 1 and 2 at this face (index f + 1), each limited by its upwind face's wave.
+            w = f + 1
+            s1 = S1[w]
+            s2 = S2[w]
+            up1 = w - 1 if s1 > 0.0 else w + 1
+            up2 = w - 1 if s2 > 0.0 else w + 1
+            c1 = correction_part(limited_strength(B1[w], s1, B1[up1], S1[up1]), s1, lam)
+            c2 = correction_part(limited_strength(B2[w], s2, B2[up2], S2[up2]), s2, lam)
             c_h = c1 + c2
-            # The real cell the correction's mass leaves: f (left) if c_h > 0, f + 1 otherwise.
+            # The real cell the correction's mass leaves (f if c_h > 0, else f + 1) may lose at
+            # most half its first-order depth: lam |c_h| <= h1 / 2.
             if c_h > 0.0 and f >= 1:
-                limit = drain_limit(lam, h[f] - lam * (mass_here - mass_prev))
+                h1 = h[f] - lam * (mass_here - mass_prev)
             elif c_h < 0.0 and f + 1 < n_faces:
-                limit = drain_limit(lam, h[f + 1] - lam * (mass_after - mass_here))
+                h1 = h[f + 1] - lam * (mass_after - mass_here)
             else:
-                limit = abs(c_h)
-            if abs(c_h) > limit:
-                scale = limit / abs(c_h)
+                h1 = math.inf
+            if 2.0 * lam * abs(c_h) > h1:
+                scale = max(h1, 0.0) / (2.0 * lam * abs(c_h))
                 c1 *= scale
                 c2 *= scale
                 c_h = c1 + c2
-            q_l = q[f] if h[f] > dry_tol else 0.0
-            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
-            FH[f] = q_l + lm_h + c_h
-            FQ[f] = momentum_flux(h[f], q_l, g, dry_tol) + lm_q + c1 * s1 + c2 * s2
-        prev = here
-        here = after
+            FH[f] = mass_here + c_h
+            FQ[f] = FQ[f] + c1 * s1 + c2 * s2
         mass_prev = mass_here
-        mass_here = mass_after
 
 
 @njit(cache=True, inline="always")

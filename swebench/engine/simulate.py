@@ -202,7 +202,10 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
 
     module = codegen.build(templates, plugins, flags, compiled=config.compiled)
     scratch = [np.zeros(n + 2) for _ in range(4)] + [np.zeros(n + 1) for _ in range(4)] + [np.zeros(n + 2), np.zeros(n + 2)]
-    scratch += _stage_arrays(config, registry, n + 2)
+    if flags.get("FWAVE") and flags.get("RECONSTRUCT"):
+        scratch += [np.zeros(n + 2), np.zeros(n + 2)]  # the second f-wave speeds' arrays (one Euler stage)
+    else:
+        scratch += _stage_arrays(config, registry, n + 2)
     diag = np.zeros(N_DIAG)
     head = [h, q, z, dx, np.array([0, n + 1], dtype=np.int64), mirror, np.array([0, 1], dtype=np.int64), kinds,
             values, np.array([1, n], dtype=np.int64), scene.g, config.cfl]
