@@ -232,3 +232,117 @@ def test_configuration_errors(registry):
     with pytest.raises(ConfigError, match="one Euler stage"):
         run(RunConfig(scene="goutal-tf", scheme="fwave-bernoulli", n=50, reconstruction="mc", integrator="ssp-rk2"),
             registry)
+
+
+# -- the issue's measurements (slow) ---------------------------------------------------------------
+
+HARD_SCENES = ("ritter", "dam-break-strong", "thacker", "lake-emerged")
+
+
+def jump_free_discharge_error(registry, result, jump_cells):
+    """max |q - q_exact| outside the ``jump_cells`` cells of largest error (a captured shock)."""
+    scene = registry.get("scene", result.config["scene"]).obj
+    error = np.abs(result.fields.q - scene.exact(result.fields.x, result.t_reached)[1])
+    return float(np.sort(error)[:-jump_cells].max()) if jump_cells else float(error.max())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_the_issue_targets_on_the_bumps(registry, scheme):
+    # N = 200, t = 600 s. Measured: SF L_inf(q) 7.6e-14 / 7.9e-14, L1(h) 1.56e-5 (= PyClaw's
+    # f-wave) / 9.4e-14; TF 1.9e-8 / 1.7e-8 at t = 600 s: a slow transient at the sonic crest,
+    # 1.7e-10 at t = 6000 s.
+    sf = run(RunConfig(scene="goutal-sf", scheme=scheme, n=200), registry)
+    assert sf.metrics["linf_q"] <= 1e-10
+    assert sf.metrics["l1_h"] <= (1e-12 if scheme == "fwave-bernoulli" else 1.6e-5)
+    tf = run(RunConfig(scene="goutal-tf", scheme=scheme, n=200), registry)
+    assert tf.metrics["linf_q"] <= 2.5e-8
+    tf_long = run(RunConfig(scene="goutal-tf", scheme=scheme, n=200, t_end=6000.0, steady_tol=1e-14), registry)
+    assert tf_long.metrics["linf_q"] <= 1e-9 < tf.metrics["linf_q"] / 10
+    # TFS: the captured jump keeps one cell off q (3.9e-2 / 2.7e-2); elsewhere the same slow
+    # transient, at t = 6000 s 1.05e-10 (fwave, still decaying) / 2.6e-12.
+    tfs = run(RunConfig(scene="goutal-tfs", scheme=scheme, n=200, t_end=6000.0, steady_tol=1e-14), registry)
+    assert jump_free_discharge_error(registry, tfs, 1) <= 2e-10 and tfs.metrics["linf_q"] > 1e-2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_second_order_reaches_the_transcritical_steady_state(registry, scheme):
+    # Measured (mc, N = 200, t = 600 s): L_inf(q) 3.6e-14 / 5.2e-14, L1(h) 9.9e-4 / 7.1e-5
+    # (first order: 7.0e-3 / 6.9e-3).
+    result = run(RunConfig(scene="goutal-tf", scheme=scheme, n=200, reconstruction="mc"), registry)
+    assert result.metrics["linf_q"] <= 1e-10 and result.metrics["l1_h"] < 1.2e-3
+    # TFS, mc, t = 600 s: outside the jump cell 8.2e-11 / 1.1e-10 (first order: 1.2e-8).
+    tfs = run(RunConfig(scene="goutal-tfs", scheme=scheme, n=200, reconstruction="mc"), registry)
+    assert jump_free_discharge_error(registry, tfs, 1) <= 1.5e-10
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reconstruction", ["none", "mc"])
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("scene", HARD_SCENES)
+def test_every_hard_scene_stays_positive(registry, scene, scheme, reconstruction):
+    result = run(RunConfig(scene=scene, scheme=scheme, n=200, cfl=0.45, reconstruction=reconstruction), registry)
+    assert result.ok, result.reason
+    assert result.fields.h.min() >= 0.0 and abs(result.metrics["mass_balance"]) < ROUND_OFF
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reconstruction", ["none", "minmod", "mc"])
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("scene", ["lake-immersed", "lake-emerged", "lake-wavy"])
+def test_every_lake_stays_at_rest(registry, scene, scheme, reconstruction):
+    q_max, surface = lake_deviation(registry, scene=scene, scheme=scheme, n=80, reconstruction=reconstruction)
+    assert q_max < ROUND_OFF and surface < ROUND_OFF
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("integrator", ["ssp-rk2", "ssp-rk3"])
+@pytest.mark.parametrize("scheme", SCHEMES)
+def test_every_integrator_keeps_the_moving_steady_state(registry, scheme, integrator):
+    result = run(RunConfig(scene="goutal-sf", scheme=scheme, n=50, integrator=integrator), registry)
+    assert result.ok and result.metrics["linf_q"] <= 1e-10 and abs(result.metrics["mass_balance"]) < ROUND_OFF
+    q_max, surface = lake_deviation(registry, scene="lake-emerged", scheme=scheme, n=80, integrator=integrator)
+    assert q_max < ROUND_OFF and surface < ROUND_OFF
+
+
+@pytest.mark.slow
+def test_first_order_depth_converges_at_second_order_on_the_subcritical_bump(registry):
+    # Measured L1(h), N = 200 .. 1600: 1.56e-5, 3.9e-6, 9.8e-7, 2.4e-7 (EOC 2.0): the
+    # trapezoidal psi's steady state, q exact.
+    errors = np.array([run(RunConfig(scene="goutal-sf", scheme="fwave", n=n), registry).metrics["l1_h"]
+                       for n in (200, 400, 800, 1600)])
+    assert np.all(np.log2(errors[:-1] / errors[1:]) >= 1.8), errors
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reconstruction, low, high", [("none", 0.9, 1.2), ("minmod", 1.8, 2.2), ("mc", 1.8, 2.3)])
+def test_order_on_a_smooth_unsteady_flow(registry, reconstruction, low, high):
+    # Measured (N = 50 .. 800 against N = 6400): none 0.98-1.09, minmod 1.84-2.03, mc 1.89-2.14.
+    errors = smooth_errors(registry, "fwave", reconstruction, (100, 200, 400, 800), 6400)
+    eocs = np.log2(errors[:-1] / errors[1:])
+    assert np.all((low <= eocs) & (eocs <= high)), eocs
+
+
+# -- against PyClaw (Clawpack): the same method ----------------------------------------------------
+
+def pyclaw_run(registry, **config):
+    pytest.importorskip("clawpack", reason="Clawpack is not installed (extra [pyclaw])")
+    return run(RunConfig(scheme="pyclaw-fwave", **config), registry)
+
+
+@pytest.mark.pyclaw
+@pytest.mark.slow
+@pytest.mark.parametrize("scene, order, dh_max", [("goutal-sf", 1, 1e-12), ("goutal-tf", 1, 1e-10),
+                                                  ("goutal-sf", 2, 1e-12), ("goutal-tf", 2, 1e-6)])
+def test_equals_pyclaw_fwave(registry, scene, order, dh_max):
+    # Measured max |dh|, |dq| at N = 200, t = 600 s: SF 1.8e-13, 2.4e-13; TF 2.2e-11, 3.4e-14;
+    # order 2 (mc): SF 1.2e-13, 4.1e-13; TF 4.4e-7 at the crest, 1.2e-13. The time steps
+    # differ (PyClaw's from the last step's Courant number), and so do the transients; the
+    # first-order fixed point (delta = 0 at every face) does not depend on dt, while near the
+    # sonic crest the second-order one does (1 - lam |s| with s ~ 0 there).
+    peer = pyclaw_run(registry, scene=scene, n=200, order=order, **({"limiter": "mc"} if order == 2 else {}))
+    ours = run(RunConfig(scene=scene, scheme="fwave", n=200, reconstruction="mc" if order == 2 else "none"), registry)
+    assert peer.ok and ours.ok
+    assert np.abs(peer.fields.h - ours.fields.h).max() <= dh_max
+    assert np.abs(peer.fields.q - ours.fields.q).max() <= 1e-12
