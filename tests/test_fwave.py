@@ -15,7 +15,8 @@ DRY_TOL = 1e-10
 
 @pytest.fixture(scope="module")
 def fw():
-    """The template's functions as plain Python (the compiled loop inlines the same code)."""
+    """The template's functions as plain Python: the compiled loops inline the same code (the
+    scheme tests below run it compiled)."""
     return codegen.build(("_fwave.py",), {}, {}, compiled=False)
 
 
@@ -136,14 +137,6 @@ def test_hydrostatic_fallback_is_the_reconstruction_as_fluctuations(fw):
     s_l, s_r = min(u_l - c_l, -c_r), max(u_l + c_l, c_r)
     hll_h = (s_r * hs_l * u_l + s_l * s_r * (hs_r - hs_l)) / (s_r - s_l)
     assert lm_h + q_l == pytest.approx(hll_h, abs=1e-15)
-
-
-def test_compiled_functions_match_the_python_ones(fw):
-    compiled = codegen.build(("_fwave.py",), {}, {}, compiled=True)
-    for h_l, q_l, h_r, q_r, psi in random_states(seed=3, count=20):
-        assert compiled.fwave_fluctuations(h_l, q_l, h_r, q_r, psi, G, DRY_TOL) == \
-            fw.fwave_fluctuations(h_l, q_l, h_r, q_r, psi, G, DRY_TOL)
-    assert compiled.bernoulli_depth(0.4, 1.53, 0.2, 0.0, G, DRY_TOL) == fw.bernoulli_depth(0.4, 1.53, 0.2, 0.0, G, DRY_TOL)
 
 
 # -- the schemes on cells -----------------------------------------------------------------------
@@ -308,7 +301,7 @@ def test_every_integrator_keeps_the_moving_steady_state(registry, scheme, integr
 
 @pytest.mark.slow
 def test_first_order_depth_converges_at_second_order_on_the_subcritical_bump(registry):
-    # Measured L1(h), N = 200 .. 1600: 1.56e-5, 3.9e-6, 9.8e-7, 2.4e-7 (EOC 2.0): the
+    # Measured L1(h), N = 200 .. 1600: 1.56e-5, 4.07e-6, 1.04e-6, 2.62e-7 (EOC 1.94, 1.97, 1.99): the
     # trapezoidal psi's steady state, q exact.
     errors = np.array([run(RunConfig(scene="goutal-sf", scheme="fwave", n=n), registry).metrics["l1_h"]
                        for n in (200, 400, 800, 1600)])
