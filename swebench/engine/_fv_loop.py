@@ -6,9 +6,10 @@
 # STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
 # step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
 # FWAVE (compile-time): a fluctuation (f-wave) scheme on U = (h, hu), from _fwave.py (included
-# only then): its face pass writes fluxes seen from the left cell and HF = psi, so the update
-# below is U_i -= lam (A+delta_{i-1/2} + A-delta_{i+1/2}); with RECONSTRUCT, LeVeque's
-# second-order correction is added to the fluxes once dt is known (Euler only).
+# only then): its face pass writes fluxes seen from the left cell, HF = psi and XF = 1 at the
+# faces that took the dry fallback, so the update below is U_i -= lam (A+delta_{i-1/2} +
+# A-delta_{i+1/2}); with RECONSTRUCT, LeVeque's second-order correction is added to the fluxes
+# once dt is known (Euler only).
 
 D_STEPS = 0
 D_TIME = 1

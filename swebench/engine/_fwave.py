@@ -198,8 +198,11 @@ def hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z_l, z_r, g, dry_tol):
 
 # ---- The cell loop's passes (finite volumes, _fv_loop.py under FWAVE) ----
 # Compile-time flags: PSI_BERNOULLI (Bernoulli psi, else trapezoidal), DRY (the scene has dry
-# areas: faces with a dry side take hydrostatic_fluctuations), RECONSTRUCT (LeVeque's
-# second-order correction with the limiter bound as limited_slope).
+# areas: faces with a dry side, or a negative depth between the waves, take
+# hydrostatic_fluctuations), RECONSTRUCT (LeVeque's second-order correction with the limiter
+# bound as limited_slope).
+# The loop's arrays: H = h and Wq = hu (primitives on (h, hu)); XF marks the fallback faces;
+# the correction keeps the waves in X, C, h_n, q_n (free in a one-stage f-wave step).
 # The loop's update is written as fluxes, h_i -= lam (FH[i] - FH[i-1]) and q_i -= lam (FQ[i] -
 # FQ[i-1]) - lam HF[i-1], with at face f the fluxes seen from its left cell,
 #     FH[f] = f_h(U_l) + A-delta_h,   FQ[f] = f_q(U_l) + A-delta_q   (+ the correction),
