@@ -34,6 +34,30 @@ HYDROSTATIC_RECONSTRUCTION = Scheme(
     defaults={"flux": "hll"},
 )
 
+# The fluctuation (f-wave) schemes on particles: the pair term is the f-wave solver, so they
+# take no flux, averages or source; the particle set and the pair operator are theirs.
+SPH_FWAVE_DEFAULTS = {"kernel": "cubic-spline", "h_ratio": 1.0, "layout": "uniform", "jitter": 0.0,
+                      "operator": "sph"}
+SPH_FWAVE_REFERENCE = ("Bale, LeVeque, Mitran & Rossmanith (2002) SIAM J. Sci. Comput. 24(3) 955-978 (f-waves); "
+                       "LeVeque (2002) Finite Volume Methods for Hyperbolic Problems; on particle pairs: "
+                       "docs/numerics.md, 'Fluctuation schemes on particles'")
+
+SPH_FWAVE = Scheme(
+    name="sph-fwave",
+    summary="f-wave fluctuations on particle pairs, trapezoidal bathymetry term (Bale et al. 2002)",
+    discretisation="particles",
+    simulate=partial(simulate_particles, fwave="trapezoidal"),
+    defaults=SPH_FWAVE_DEFAULTS,
+)
+
+SPH_FWAVE_BERNOULLI = Scheme(
+    name="sph-fwave-bernoulli",
+    summary="f-wave fluctuations on particle pairs, Bernoulli bathymetry term: every moving steady state exact",
+    discretisation="particles",
+    simulate=partial(simulate_particles, fwave="bernoulli"),
+    defaults=SPH_FWAVE_DEFAULTS,
+)
+
 
 @swebench.hookimpl
 def swebench_register(registry):
@@ -46,3 +70,5 @@ def swebench_register(registry):
                         reference=("Audusse, Bouchut, Bristeau, Klein & Perthame (2004) SIAM J. Sci. Comput. "
                                    "25(6) 2050-2065"), positive_with="positive flux", order=1,
                         well_balanced=True)
+    registry.add_scheme(SPH_FWAVE, reference=SPH_FWAVE_REFERENCE, order=1, well_balanced=True)
+    registry.add_scheme(SPH_FWAVE_BERNOULLI, reference=SPH_FWAVE_REFERENCE, order=1, well_balanced=True)

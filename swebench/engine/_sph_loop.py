@@ -38,6 +38,34 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
     return amax
 
 
+@njit(cache=True)
+def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
+    """The fluctuations A-delta_p (into L) and A+delta_p (into R) of every pair's residual
+    delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed."""
+    amax = 0.0
+    for p in range(pl.size):
+        L = pl[p]
+        R = pr[p]
+        if PSI_BERNOULLI:
+            psi_q = psi_bernoulli(h[L], q[L], z[L], z[R], g, dry_tol)
+        else:
+            psi_q = psi_trapezoidal(h[L], h[R], z[L], z[R], g)
+        lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h[L], q[L], h[R], q[R], psi_q, g, dry_tol)
+        m_h[p] = lm_h
+        m_q[p] = lm_q
+        m_x[p] = rp_h
+        m_H[p] = rp_q
+        amax = max(amax, speed)
+    return amax
+
+
+@njit(cache=True, inline="always")
+def fwave_mass_flux(p, pl, h, q, m_h, dry_tol):
+    """The pair's numerical mass flux F_h = f_h(U_L) + A-delta_h (what crosses a ghost pair)."""
+    L = pl[p]
+    return (q[L] if h[L] > dry_tol else 0.0) + m_h[p]
+
+
 @njit(cache=True, inline="always")
 def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values, edge,
                  g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H):
@@ -45,6 +73,12 @@ def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side,
     wave speed and the rate sum ghost_weight * X_ij F_h,ij at which mass enters."""
     apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
     primitives(h, q, z, H, X, Wq, C, g, dry_tol)
+    if FWAVE:
+        amax = fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H)
+        inflow = 0.0
+        for k in range(ghost_pair.size):
+            inflow += ghost_weight[k] * fwave_mass_flux(ghost_pair[k], pl, h, q, m_h, dry_tol)
+        return amax, inflow
     amax = pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
     inflow = 0.0
     for k in range(ghost_pair.size):
@@ -89,6 +123,16 @@ def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_
         for k in range(k0, k1):
             p = i - real_lo + k - k0 if NEAREST_LATTICE else nb_pair[k]
             w = nb_w[k]
+            if FWAVE:
+                # i is the pair's L (its partner to the right) or its R: -2 w A-delta at L,
+                # +2 w A+delta at R (w < 0 there), the flux form less 2 f(U_i) sum_j w.
+                if nb_other[k] > i:
+                    mass += w * m_h[p]
+                    mom += w * m_q[p]
+                else:
+                    mass -= w * m_x[p]
+                    mom -= w * m_H[p]
+                continue
             x_p = m_x[p]
             z_p = m_H[p] * (1.0 - x_p)
             mass += w * m_h[p]
@@ -114,7 +158,7 @@ def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_
                     excursion = max(excursion, gap)
         else:
             xbar = x_t
-        s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
+        s = 0.0 if FWAVE else source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
         hn = h[i] - 2.0 * dt * mass
         qn = q[i] - 2.0 * dt * mom + dt * s
         if STAGES > 1 and beta != 1.0:
@@ -261,6 +305,16 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
                     for k in range(k0, k1):
                         p = i - real_lo + k - k0 if NEAREST_LATTICE else nb_pair[k]
                         w = nb_w[k]
+                        if FWAVE:
+                            # i is the pair's L (its partner to the right) or its R: -2 w A-delta at L,
+                            # +2 w A+delta at R (w < 0 there), the flux form less 2 f(U_i) sum_j w.
+                            if nb_other[k] > i:
+                                mass += w * m_h[p]
+                                mom += w * m_q[p]
+                            else:
+                                mass -= w * m_x[p]
+                                mom -= w * m_H[p]
+                            continue
                         x_p = m_x[p]
                         z_p = m_H[p] * (1.0 - x_p)
                         mass += w * m_h[p]
@@ -286,7 +340,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
                                 excursion = max(excursion, gap)
                     else:
                         xbar = x_t
-                    s = source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
+                    s = 0.0 if FWAVE else source(ma, mb, s1[i], dz[i], xbar, H[i], x_t, h[i], g)
                     hn = h[i] - 2.0 * dt * mass
                     qn = q[i] - 2.0 * dt * mom + dt * s
                     if not (math.isfinite(hn) and math.isfinite(qn)):

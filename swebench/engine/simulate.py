@@ -66,11 +66,12 @@ def _depth_scale(h, z, hx: bool) -> float:
     return float(np.max(h + z if hx else h)) or 1.0
 
 
-def simulate_particles(config, scene: Scene, registry) -> RunResult:
-    """The hybrid SPH-FV scheme (spec sections 3-4) with any kernel, flux, averages and source."""
+def simulate_particles(config, scene: Scene, registry, fwave: str | None = None) -> RunResult:
+    """The hybrid SPH-FV scheme (spec sections 3-4) with any kernel, flux, averages and source;
+    with ``fwave`` ("trapezoidal" or "bernoulli", the pair's Psi) the fluctuation scheme on
+    the same pairs instead (docs/numerics.md, "Fluctuation schemes on particles")."""
     t0 = time.perf_counter()
-    flux, pair, source_entry = _plugins(config, registry)
-    xbar = registry.get("average", config.xbar_average).obj
+    plugins, flags = _particle_plugins(config, scene, registry) if fwave is None else _fwave_plugins(scene, fwave)
     kernel = registry.get("kernel", config.kernel).obj
     if scene.dimension not in kernel.normalisation:
         declared = ", ".join(map(str, sorted(kernel.normalisation)))
@@ -101,15 +102,13 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     nb = neighbours(pairs, ghosted.real)
     ghost_pair, ghost_weight = ghost_pairs(pairs, ghosted)
     kinds, values = boundary_codes(scene)
-    flags = _flags(scene, source_entry)
     flags.update(neighbour_layout(nb))
     flags.update(_integrator_flags(config, registry))
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
-    module = codegen.build(("_common.py", "_sph_loop.py"),
-                           {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj},
-                           flags, compiled=config.compiled)
+    templates = ("_common.py", "_fwave.py", "_sph_loop.py") if flags["FWAVE"] else ("_common.py", "_sph_loop.py")
+    module = codegen.build(templates, plugins, flags, compiled=config.compiled)
     m, n_pairs = x.size, pairs.left.size
     scratch = [np.zeros(m) for _ in range(4)] + [np.zeros(n_pairs) for _ in range(4)] + [np.zeros(m), np.zeros(m)]
     scratch += _stage_arrays(config, registry, m)
@@ -133,6 +132,26 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
         result.diagnostics["xbar_outside_range"] = int(diag[5])
         result.diagnostics["xbar_max_excursion"] = float(diag[6])
     return result
+
+
+def _particle_plugins(config, scene: Scene, registry) -> tuple[dict, dict]:
+    """The hybrid scheme's plugin functions by role, and its compile-time flags."""
+    flux, pair, source_entry = _plugins(config, registry)
+    xbar = registry.get("average", config.xbar_average).obj
+    flags = _flags(scene, source_entry)
+    flags.update(FWAVE=False, PSI_BERNOULLI=False)
+    return {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj}, flags
+
+
+FWAVE_PSI = ("trapezoidal", "bernoulli")
+
+
+def _fwave_plugins(scene: Scene, psi: str) -> tuple[dict, dict]:
+    """The fluctuation scheme's flags: no plugin functions (its pair term is the f-wave
+    solver of _fwave.py), on (h, hu), with the pair's Psi compiled in."""
+    if psi not in FWAVE_PSI:
+        raise ConfigError(f"fwave = {psi!r} is unknown; allowed: {', '.join(FWAVE_PSI)}")
+    return {}, {"HX_VARIABLES": False, "DRY": bool(scene.dry), "FWAVE": True, "PSI_BERNOULLI": psi == "bernoulli"}
 
 
 def _operator_name(config) -> str:
