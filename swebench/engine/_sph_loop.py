@@ -41,16 +41,20 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
 @njit(cache=True)
 def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
     """The fluctuations A-delta_p (into L) and A+delta_p (into R) of every pair's residual
-    delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed."""
+    delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed.
+    A pair with a dry side (scenes with dry areas) takes the positive hydrostatic fallback."""
     amax = 0.0
     for p in range(pl.size):
         L = pl[p]
         R = pr[p]
-        if PSI_BERNOULLI:
-            psi_q = psi_bernoulli(h[L], q[L], z[L], z[R], g, dry_tol)
+        if DRY and (h[L] <= dry_tol or h[R] <= dry_tol):
+            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h[L], q[L], h[R], q[R], z[L], z[R], g, dry_tol)
         else:
-            psi_q = psi_trapezoidal(h[L], h[R], z[L], z[R], g)
-        lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h[L], q[L], h[R], q[R], psi_q, g, dry_tol)
+            if PSI_BERNOULLI:
+                psi_q = psi_bernoulli(h[L], q[L], z[L], z[R], g, dry_tol)
+            else:
+                psi_q = psi_trapezoidal(h[L], h[R], z[L], z[R], g)
+            lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h[L], q[L], h[R], q[R], psi_q, g, dry_tol)
         m_h[p] = lm_h
         m_q[p] = lm_q
         m_x[p] = rp_h
