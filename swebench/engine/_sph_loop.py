@@ -42,25 +42,36 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
 def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
     """The fluctuations A-delta_p (into L) and A+delta_p (into R) of every pair's residual
     delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed.
-    A pair with a dry side (scenes with dry areas) takes the positive hydrostatic fallback."""
+    In scenes with dry areas a pair takes the positive hydrostatic fallback where a side is
+    dry or where its f-waves could empty a side (fwave_keeps_depths)."""
     amax = 0.0
     for p in range(pl.size):
         L = pl[p]
         R = pr[p]
-        if DRY and (h[L] <= dry_tol or h[R] <= dry_tol):
-            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h[L], q[L], h[R], q[R], z[L], z[R], g, dry_tol)
+        if PSI_BERNOULLI:
+            psi_q = psi_bernoulli(h[L], q[L], z[L], z[R], g, dry_tol)
         else:
-            if PSI_BERNOULLI:
-                psi_q = psi_bernoulli(h[L], q[L], z[L], z[R], g, dry_tol)
-            else:
-                psi_q = psi_trapezoidal(h[L], h[R], z[L], z[R], g)
-            lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h[L], q[L], h[R], q[R], psi_q, g, dry_tol)
+            psi_q = psi_trapezoidal(h[L], h[R], z[L], z[R], g)
+        lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h[L], q[L], h[R], q[R], psi_q, g, dry_tol)
+        if DRY and not fwave_keeps_depths(h[L], h[R], lm_h, rp_h, speed, dry_tol):
+            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h[L], q[L], h[R], q[R], z[L], z[R], g, dry_tol)
         m_h[p] = lm_h
         m_q[p] = lm_q
         m_x[p] = rp_h
         m_H[p] = rp_q
         amax = max(amax, speed)
     return amax
+
+
+@njit(cache=True, inline="always")
+def fwave_keeps_depths(h_l, h_r, lm_h, rp_h, speed, dry_tol):
+    """Whether the pair's f-waves keep both depths >= 0 (docs/numerics.md, "Fluctuation
+    schemes on particles"): both sides wet, A-delta_h <= h_L s and A+delta_h <= h_R s with s
+    the pair's largest speed. Each particle's update is then a convex combination of
+    non-negative one-pair updates under the CFL rule with cfl <= 1/2."""
+    if h_l <= dry_tol or h_r <= dry_tol:
+        return False
+    return lm_h <= h_l * speed and rp_h <= h_r * speed
 
 
 @njit(cache=True, inline="always")
