@@ -194,3 +194,222 @@ def hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z_l, z_r, g, dry_tol):
     rp_h = q_r - f_h
     rp_q = q_r * u_r + 0.5 * g * hs_r * hs_r - f_q
     return lm_h, lm_q, rp_h, rp_q, speed
+
+
+# ---- The cell loop's passes (finite volumes, _fv_loop.py under FWAVE) ----
+# Compile-time flags: PSI_BERNOULLI (Bernoulli psi, else trapezoidal), DRY (the scene has dry
+# areas: faces with a dry side take hydrostatic_fluctuations), RECONSTRUCT (LeVeque's
+# second-order correction with the limiter bound as limited_slope).
+# The loop's update is written as fluxes, h_i -= lam (FH[i] - FH[i-1]) and q_i -= lam (FQ[i] -
+# FQ[i-1]) - lam HF[i-1], with at face f the fluxes seen from its left cell,
+#     FH[f] = f_h(U_l) + A-delta_h,   FQ[f] = f_q(U_l) + A-delta_q   (+ the correction),
+# and HF[f] = F+_q - F-_q = f_q(U_r) - A+delta_q - f_q(U_l) - A-delta_q, which is psi for
+# the f-waves: this is U_i -= lam (A+delta_{i-1/2} + A-delta_{i+1/2}) with FH the numerical
+# mass flux, exactly conservative (docs/numerics.md).
+
+
+@njit(cache=True, inline="always")
+def middle_depths_positive(h_l, h_r, beta1, beta2, s1, s2):
+    """Whether the depths between the waves are >= 0: walking from h_l across the left-going
+    waves (a wave Z_k = beta_k (1, s_k) is the state jump beta_k / s_k in h), and back from
+    h_r across the right-going ones. With them the cell update is a convex combination of
+    h_i and those depths under lam (|s1| + |s2|) <= 1, so the f-wave face keeps h >= 0."""
+    if s1 < 0.0 and s2 > 0.0:
+        return h_l + beta1 / s1 >= 0.0 and h_r - beta2 / s2 >= 0.0
+    if s1 > 0.0:
+        h_mid = h_r - beta2 / s2
+        return h_mid >= 0.0 and h_mid - beta1 / s1 >= 0.0
+    if s2 < 0.0:
+        h_mid = h_l + beta1 / s1
+        return h_mid >= 0.0 and h_mid + beta2 / s2 >= 0.0
+    return False  # a wave of speed 0: only at a dry side
+
+
+@njit(cache=True, inline="always")
+def dry_face(h_l, h_r, beta1, beta2, s1, s2, dry_tol):
+    """Whether a face takes the positive hydrostatic fallback instead of the f-waves: in a
+    scene with dry areas (DRY), where a side is dry or a depth between the waves would be
+    negative."""
+    if not DRY:
+        return False
+    if h_l <= dry_tol or h_r <= dry_tol:
+        return True
+    return not middle_depths_positive(h_l, h_r, beta1, beta2, s1, s2)
+
+
+@njit(cache=True, inline="always")
+def bernoulli_reaches(h_l, q, z_l, z_r, g, dry_tol):
+    """Whether the left state's Bernoulli curve has a depth at z_r: its head is at least the
+    critical head there (always true for a still or dry left side, whose fallback is the
+    hydrostatic depth)."""
+    q2 = q * q
+    h_crit = (q2 / g) ** (1.0 / 3.0)
+    if h_l <= dry_tol or h_crit <= dry_tol or z_r == z_l:
+        return True
+    return 0.5 * q2 / (h_l * h_l) + g * (h_l + z_l - z_r) > 1.5 * g * h_crit
+
+
+@njit(cache=True, inline="always")
+def psi_bernoulli_or_trapezoidal(h_l, q_l, h_r, z_l, z_r, g, dry_tol):
+    """psi_bernoulli where the left state's Bernoulli curve reaches z_r, else the
+    trapezoidal psi: the critical-depth fallback puts O(1) momentum, not O(dz), into a face
+    whose flow cannot pass the step steadily (a moving shore), while the trapezoidal rule
+    stays consistent there."""
+    if bernoulli_reaches(h_l, q_l, z_l, z_r, g, dry_tol):
+        return psi_bernoulli(h_l, q_l, z_l, z_r, g, dry_tol)
+    return psi_trapezoidal(h_l, h_r, z_l, z_r, g)
+
+
+@njit(cache=True, inline="always")
+def face_psi(h_l, q_l, h_r, z_l, z_r, g, dry_tol):
+    """The pair's topography momentum psi_q of the compiled-in kind."""
+    if PSI_BERNOULLI:
+        return psi_bernoulli_or_trapezoidal(h_l, q_l, h_r, z_l, z_r, g, dry_tol)
+    return psi_trapezoidal(h_l, h_r, z_l, z_r, g)
+
+
+@njit(cache=True)
+def fwave_faces(h, q, z, g, dry_tol, FH, FQ, HF, FALLBACK):
+    """First-order f-wave fluxes (FH, FQ) and psi (HF) at every face of the state (h, q) with
+    its ghosts set, and FALLBACK[f] = 1 where the face took the hydrostatic fallback (else 0);
+    returns the largest wave speed (the time step's)."""
+    amax = 0.0
+    for f in range(FH.size):
+        h_l = h[f]
+        h_r = h[f + 1]
+        q_l = q[f] if h_l > dry_tol else 0.0
+        q_r = q[f + 1] if h_r > dry_tol else 0.0
+        fq_l = momentum_flux(h_l, q_l, g, dry_tol)
+        psi = face_psi(h_l, q_l, h_r, z[f], z[f + 1], g, dry_tol)
+        beta1, beta2, s1, s2 = fwave_strengths(h_l, q_l, h_r, q_r, psi, g, dry_tol)
+        if dry_face(h_l, h_r, beta1, beta2, s1, s2, dry_tol):
+            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z[f], z[f + 1], g, dry_tol)
+            psi = (momentum_flux(h_r, q_r, g, dry_tol) - rp_q) - (fq_l + lm_q)
+            FALLBACK[f] = 1.0
+        else:
+            FALLBACK[f] = 0.0
+            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+            speed = max(abs(s1), abs(s2))
+        FH[f] = q_l + lm_h
+        FQ[f] = fq_l + lm_q
+        HF[f] = psi
+        amax = max(amax, speed)
+    return amax
+
+
+@njit(cache=True, inline="always")
+def face_waves(f, h, q, HF, FALLBACK, g, dry_tol):
+    """(beta1, beta2, s1, s2) of face f from its psi (HF[f], from fwave_faces), the same as
+    fwave_faces computed; no waves at a fallback face or outside the faces."""
+    if f < 0 or f >= HF.size or FALLBACK[f] != 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    return fwave_strengths(h[f], q[f], h[f + 1], q[f + 1], HF[f], g, dry_tol)
+
+
+@njit(cache=True, inline="always")
+def limited_strength(beta, s, beta_up, s_up):
+    """The wave beta (1, s) limited by the same family's wave at the upwind face, as Clawpack's
+    limiter: theta = (Z_up . Z) / (Z . Z), the upwind wave projected on this one, and
+    phi(theta) beta = limited_slope(theta beta, beta)."""
+    if beta == 0.0:
+        return 0.0
+    projected = beta_up * (1.0 + s_up * s) / (1.0 + s * s)
+    return limited_slope(projected, beta)
+
+
+@njit(cache=True, inline="always")
+def correction_part(beta, s, lam):
+    """The wave's share 1/2 sign(s) (1 - lam |s|) beta of the correction flux (h part; the q
+    part is s times it). sign(0) = +1, as Fortran's dsign in Clawpack's step1."""
+    sign = -1.0 if s < 0.0 else 1.0
+    return 0.5 * sign * (1.0 - lam * abs(s)) * beta
+
+
+@njit(cache=True, inline="always")
+def first_order_mass_flux(f, h, q, waves, FH, FALLBACK, dry_tol):
+    """FH[f] of fwave_faces, from face f's waves (a fallback face's FH is never corrected)."""
+    if FALLBACK[f] != 0.0:
+        return FH[f]
+    beta1, beta2, s1, s2 = waves
+    lm_h, _ = left_going(beta1, beta2, s1, s2)
+    return (q[f] if h[f] > dry_tol else 0.0) + lm_h
+
+
+@njit(cache=True, inline="always")
+def drain_limit(lam, h_first_order):
+    """The largest correction mass flux that may leave a cell: half its first-order depth
+    (per unit lam), so that with a correction at each of its two faces it keeps h >= 0."""
+    return 0.5 * max(h_first_order, 0.0) / lam
+
+
+@njit(cache=True)
+def fwave_corrections(lam, h, q, g, dry_tol, FH, FQ, HF, FALLBACK):
+    """LeVeque's second-order correction added to the first-order fluxes of fwave_faces, for
+    this step's lam = dt/dx: F~ = 1/2 sum_k sign(s_k)(1 - lam |s_k|) Z~_k with the limited
+    f-waves Z~_k. The first-order fluxes are rebuilt from the waves, so that a retry with a
+    smaller dt starts afresh; fallback faces keep their flux and get no correction. A face's
+    correction is scaled down where its mass flux would take more than half of the first-order
+    depth of the real cell it leaves (positivity: Lax-Wendroff-type corrections are not positive
+    near dry or nearly dry cells; on smooth wet flows the scaling is inactive). Waves are
+    computed once per face and carried along the sweep (the previous, this and the next face).
+    """
+    n_faces = FH.size
+    prev = face_waves(-1, h, q, HF, FALLBACK, g, dry_tol)
+    here = face_waves(0, h, q, HF, FALLBACK, g, dry_tol)
+    mass_prev = 0.0  # face -1 does not exist: cell 0 is a ghost and is never limited
+    mass_here = first_order_mass_flux(0, h, q, here, FH, FALLBACK, dry_tol)
+    for f in range(n_faces):
+        after = face_waves(f + 1, h, q, HF, FALLBACK, g, dry_tol)
+        mass_after = first_order_mass_flux(f + 1, h, q, after, FH, FALLBACK, dry_tol) if f + 1 < n_faces else 0.0
+        beta1, beta2, s1, s2 = here
+        if FALLBACK[f] == 0.0:
+            # Family 1 and 2 at this face, each limited by its upwind face's wave.
+            if s1 > 0.0:
+                l1 = limited_strength(beta1, s1, prev[0], prev[2])
+            else:
+                l1 = limited_strength(beta1, s1, after[0], after[2])
+            if s2 > 0.0:
+                l2 = limited_strength(beta2, s2, prev[1], prev[3])
+            else:
+                l2 = limited_strength(beta2, s2, after[1], after[3])
+            c1 = correction_part(l1, s1, lam)
+            c2 = correction_part(l2, s2, lam)
+            c_h = c1 + c2
+            # The real cell the correction's mass leaves: f (left) if c_h > 0, f + 1 otherwise.
+            if c_h > 0.0 and f >= 1:
+                limit = drain_limit(lam, h[f] - lam * (mass_here - mass_prev))
+            elif c_h < 0.0 and f + 1 < n_faces:
+                limit = drain_limit(lam, h[f + 1] - lam * (mass_after - mass_here))
+            else:
+                limit = abs(c_h)
+            if abs(c_h) > limit:
+                scale = limit / abs(c_h)
+                c1 *= scale
+                c2 *= scale
+                c_h = c1 + c2
+            q_l = q[f] if h[f] > dry_tol else 0.0
+            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+            FH[f] = q_l + lm_h + c_h
+            FQ[f] = momentum_flux(h[f], q_l, g, dry_tol) + lm_q + c1 * s1 + c2 * s2
+        prev = here
+        here = after
+        mass_prev = mass_here
+        mass_here = mass_after
+
+
+@njit(cache=True, inline="always")
+def left_going(beta1, beta2, s1, s2):
+    """A-delta = the waves with s_k < 0 (half of one with s_k = 0), as fwave_fluctuations."""
+    lm_h = 0.0
+    lm_q = 0.0
+    if s1 < 0.0:
+        lm_h += beta1
+        lm_q += beta1 * s1
+    elif s1 == 0.0:
+        lm_h += 0.5 * beta1
+    if s2 < 0.0:
+        lm_h += beta2
+        lm_q += beta2 * s2
+    elif s2 == 0.0:
+        lm_h += 0.5 * beta2
+    return lm_h, lm_q

@@ -43,18 +43,23 @@ def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
     """The fluctuations A-delta_p (into L) and A+delta_p (into R) of every pair's residual
     delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed.
     In scenes with dry areas a pair takes the positive hydrostatic fallback where a side is
-    dry or where its f-waves could empty a side (fwave_keeps_depths)."""
+    dry or a depth between its waves would be negative (_fwave.py's dry_face, as the cells)."""
     amax = 0.0
     for p in range(pl.size):
         L = pl[p]
         R = pr[p]
-        if PSI_BERNOULLI:
-            psi_q = psi_bernoulli(h[L], q[L], z[L], z[R], g, dry_tol)
+        h_l = h[L]
+        h_r = h[R]
+        q_l = q[L] if h_l > dry_tol else 0.0
+        q_r = q[R] if h_r > dry_tol else 0.0
+        psi_q = face_psi(h_l, q_l, h_r, z[L], z[R], g, dry_tol)
+        beta1, beta2, s1, s2 = fwave_strengths(h_l, q_l, h_r, q_r, psi_q, g, dry_tol)
+        if dry_face(h_l, h_r, beta1, beta2, s1, s2, dry_tol):
+            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h_l, q_l, h_r, q_r, z[L], z[R], g, dry_tol)
         else:
-            psi_q = psi_trapezoidal(h[L], h[R], z[L], z[R], g)
-        lm_h, lm_q, rp_h, rp_q, speed = fwave_fluctuations(h[L], q[L], h[R], q[R], psi_q, g, dry_tol)
-        if DRY and not fwave_keeps_depths(h[L], h[R], lm_h, rp_h, speed, dry_tol):
-            lm_h, lm_q, rp_h, rp_q, speed = hydrostatic_fluctuations(h[L], q[L], h[R], q[R], z[L], z[R], g, dry_tol)
+            lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+            rp_h, rp_q = right_going(beta1, beta2, s1, s2)
+            speed = max(abs(s1), abs(s2))
         m_h[p] = lm_h
         m_q[p] = lm_q
         m_x[p] = rp_h
@@ -64,14 +69,21 @@ def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
 
 
 @njit(cache=True, inline="always")
-def fwave_keeps_depths(h_l, h_r, lm_h, rp_h, speed, dry_tol):
-    """Whether the pair's f-waves keep both depths >= 0 (docs/numerics.md, "Fluctuation
-    schemes on particles"): both sides wet, A-delta_h <= h_L s and A+delta_h <= h_R s with s
-    the pair's largest speed. Each particle's update is then a convex combination of
-    non-negative one-pair updates under the CFL rule with cfl <= 1/2."""
-    if h_l <= dry_tol or h_r <= dry_tol:
-        return False
-    return lm_h <= h_l * speed and rp_h <= h_r * speed
+def right_going(beta1, beta2, s1, s2):
+    """A+delta = the waves with s_k > 0 (half of one with s_k = 0): left_going's complement."""
+    rp_h = 0.0
+    rp_q = 0.0
+    if s1 > 0.0:
+        rp_h += beta1
+        rp_q += beta1 * s1
+    elif s1 == 0.0:
+        rp_h += 0.5 * beta1
+    if s2 > 0.0:
+        rp_h += beta2
+        rp_q += beta2 * s2
+    elif s2 == 0.0:
+        rp_h += 0.5 * beta2
+    return rp_h, rp_q
 
 
 @njit(cache=True, inline="always")
