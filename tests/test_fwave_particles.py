@@ -1,0 +1,218 @@
+"""The fluctuation (f-wave) schemes on particles, `sph-fwave` (trapezoidal Psi) and
+`sph-fwave-bernoulli` (Bernoulli Psi): moving steady states and lakes at rest to round-off,
+mass under closure, h >= 0 on the hard scenes, the cells scheme in the nearest-neighbour
+limit (docs/numerics.md, "Fluctuation schemes on particles"; README, Findings).
+
+The default tests use three compiled combinations of the Bernoulli scheme (nearest-neighbour
+lattice; irregular particles with the consistent operator at h = 2 dx; the lattice with dry
+areas) and the cells one; everything with other combinations or long runs is ``slow``."""
+
+import numpy as np
+import pytest
+
+from swebench.analysis.convergence import eoc, jump_position
+from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError
+from swebench.runner.run import run
+
+BERNOULLI = "sph-fwave-bernoulli"
+TRAPEZOIDAL = "sph-fwave"
+NEAREST = dict(kernel="cubic-spline", h_ratio=1.0)  # nearest neighbours on a lattice: c_p = 1/2
+IRREGULAR = dict(layout="jittered", jitter=0.3, operator="consistent", h_ratio=2.0)  # +-30 %, 4-5 neighbours
+ROUND_OFF = 1e-12
+
+
+def _run(registry, **config):
+    result = run(RunConfig(**config), registry)
+    assert result.ok, result.reason
+    return result
+
+
+def _errors(registry, result, scene):
+    h_exact, q_exact = registry.get("scene", scene).obj.exact(result.fields.x, result.t_reached)
+    return np.abs(result.fields.h - h_exact), np.abs(result.fields.q - q_exact)
+
+
+# -- moving steady states ---------------------------------------------------------------------
+
+def test_bernoulli_keeps_the_subcritical_flow_exactly(registry):
+    """SF, N = 200, t = 600 s (measured: L-inf(q) 4e-14, L1(h) 9e-13, mass 1e-13): the
+    discrete steady state is the exact one, and the mass that entered through the ghost
+    pairs (their numerical mass flux) is accounted for to round-off."""
+    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=200, **NEAREST)
+    dh, dq = _errors(registry, result, "goutal-sf")
+    assert dq.max() <= 1e-10
+    assert result.metrics["l1_h"] <= 1e-11
+    assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+def test_every_integrator_reaches_the_same_steady_state(registry):
+    """The steady state has delta_p = 0 on every pair, whatever the time stepping: the
+    multi-stage loop (ssp-rk2) reaches it to round-off as Euler does (SF, N = 50)."""
+    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=50, integrator="ssp-rk2", **NEAREST)
+    dh, dq = _errors(registry, result, "goutal-sf")
+    assert dq.max() <= 1e-10 and result.metrics["l1_h"] <= 1e-11
+    assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("particles", [dict(NEAREST), dict(kernel="cubic-spline", h_ratio=2.0),
+                                       dict(kernel="wendland-talk", h_ratio=2.0),
+                                       dict(layout="jittered", jitter=0.3, operator="consistent"), dict(IRREGULAR)],
+                         ids=["cubic-h1", "cubic-h2", "wendland-h2", "jitter30-h1", "jitter30-h2"])
+def test_bernoulli_keeps_the_subcritical_flow_on_any_particle_set(registry, particles):
+    """SF, N = 200, t = 600 s: L-inf(q) <= 1e-10 (measured 4e-14 ... 3e-13) on lattices with
+    several neighbours and on +-30 % jittered particles: the Bernoulli Psi is path independent."""
+    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=200, **particles)
+    dh, dq = _errors(registry, result, "goutal-sf")
+    assert dq.max() <= 1e-10 and result.metrics["l1_h"] <= 1e-11
+
+
+def test_bernoulli_is_exact_on_irregular_particles(registry):
+    """The same on +-30 % jittered particles with 4-5 neighbours each (consistent operator),
+    N = 100 to t = 600 s (measured at N = 200: L-inf(q) 2e-13)."""
+    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=100, **IRREGULAR)
+    dh, dq = _errors(registry, result, "goutal-sf")
+    assert dq.max() <= 1e-10 and result.metrics["l1_h"] <= 1e-11
+
+
+@pytest.mark.slow
+def test_the_trapezoidal_psi_drifts_with_several_neighbours(registry):
+    """The reason for the Bernoulli Psi: the trapezoidal one is exact only with nearest
+    neighbours. SF, N = 200, t = 600 s: L-inf(q) 7e-14 at h = dx, 2.4e-6 at h = 2 dx."""
+    nearest = _run(registry, scene="goutal-sf", scheme=TRAPEZOIDAL, n=200, **NEAREST)
+    assert _errors(registry, nearest, "goutal-sf")[1].max() <= 1e-10
+    wide = _run(registry, scene="goutal-sf", scheme=TRAPEZOIDAL, n=200, kernel="cubic-spline", h_ratio=2.0)
+    assert _errors(registry, wide, "goutal-sf")[1].max() == pytest.approx(2.43e-6, rel=0.05)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme, particles, crest, elsewhere", [
+    (BERNOULLI, dict(kernel="cubic-spline", h_ratio=2.0), 1e-9, 1e-9),
+    (BERNOULLI, dict(IRREGULAR), 3e-5, 1e-8)])
+def test_transcritical_flow_away_from_the_crest(registry, scheme, particles, crest, elsewhere):
+    """TF, N = 200, t = 600 s: L-inf(q) within 0.5 of the crest and elsewhere (measured
+    4.7e-10 / 1.3e-10 at h = 2 dx; 1.2e-5 at the crest / 9.5e-10 on +-30 % jitter)."""
+    result = _run(registry, scene="goutal-tf", scheme=scheme, n=200, **particles)
+    dq = _errors(registry, result, "goutal-tf")[1]
+    at_crest = np.abs(result.fields.x - 10.0) < 0.5
+    assert dq[at_crest].max() <= crest and dq[~at_crest].max() <= elsewhere
+
+
+# -- lakes at rest, mass, positivity -------------------------------------------------------------
+
+@pytest.mark.parametrize("scene", ["lake-immersed", "lake-wavy", "lake-emerged"])
+@pytest.mark.parametrize("particles", [NEAREST, IRREGULAR], ids=["lattice", "jitter30"])
+def test_lakes_stay_at_rest(registry, scene, particles):
+    """max |hu| and max |h - h_rest| after 200 steps (measured: 0 for the Bernoulli Psi)."""
+    result = _run(registry, scene=scene, scheme=BERNOULLI, n=80, steps=200, **particles)
+    h_rest, _ = registry.get("scene", scene).obj.exact(result.fields.x, 0.0)
+    assert np.abs(result.fields.q).max() <= ROUND_OFF
+    assert np.abs(result.fields.h - h_rest).max() <= ROUND_OFF
+
+
+@pytest.mark.parametrize("scene", ["closed-bump", "flat-periodic"])
+def test_mass_is_conserved_under_closure(registry, scene):
+    """On +-30 % jittered particles with the consistent operator (closed: sum_j c_ij n_ij = 0)
+    mass is conserved to round-off (measured 2e-15 after 1000 steps on closed-bump)."""
+    result = _run(registry, scene=scene, scheme=BERNOULLI, n=100, steps=100, **IRREGULAR)
+    f = result.fields
+    h0 = registry.get("scene", scene).obj.initial_state(f.x)[0]
+    assert abs(np.sum(f.volume * f.h) - np.sum(f.volume * h0)) <= ROUND_OFF * np.sum(f.volume * h0)
+
+
+def test_without_closure_mass_is_not_conserved(registry):
+    """The fluctuation form is the flux form less 2 f(U_i) sum_j w_ij: with the raw SPH
+    operator on jittered particles (sum_j w_ij != 0) mass changes (measured 3.7e-5 after
+    1000 steps on closed-bump at h = 2 dx), which the closed operator removes."""
+    raw = dict(IRREGULAR, operator="sph")
+    result = _run(registry, scene="closed-bump", scheme=BERNOULLI, n=100, steps=200, **raw)
+    assert abs(result.metrics["mass_balance"]) > 1e-7
+
+
+@pytest.mark.parametrize("scene, particles", [("ritter", NEAREST), ("thacker", NEAREST), ("lake-emerged", NEAREST),
+                                              ("dam-break-strong", NEAREST)])
+def test_hard_scenes_keep_the_depth_non_negative(registry, scene, particles):
+    """CFL 0.45 to the scene's end time, N = 100: no negative depth (a run fails on one).
+    Thacker's wet/dry front needs the positivity switch (with the dry-side fallback alone
+    the f-waves empty a nearly dry particle at t = 0.96)."""
+    result = _run(registry, scene=scene, scheme=BERNOULLI, n=100, cfl=0.45, **particles)
+    assert result.fields.h.min() >= 0.0 and result.diagnostics["clamped_depths"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", [BERNOULLI, TRAPEZOIDAL])
+@pytest.mark.parametrize("scene", ["ritter", "thacker", "lake-emerged", "dam-break-strong"])
+@pytest.mark.parametrize("particles", [dict(NEAREST), dict(kernel="cubic-spline", h_ratio=2.0), dict(IRREGULAR)],
+                         ids=["cubic-h1", "cubic-h2", "jitter30-h2"])
+def test_hard_scenes_keep_the_depth_non_negative_everywhere(registry, scheme, scene, particles):
+    result = _run(registry, scene=scene, scheme=scheme, n=200, cfl=0.45, **particles)
+    assert result.fields.h.min() >= 0.0
+
+
+# -- the time step, the run keys -----------------------------------------------------------------
+
+def test_time_step_is_the_particle_cfl_rule(registry):
+    """dt max_i sum_j w_j |W'_ij| max|s| = cfl: at rest the pair speed is sqrt(g h) of the
+    deeper side, and sum_j w_j |W'_ij| = 1/dx with nearest neighbours on a lattice."""
+    result = _run(registry, scene="lake-immersed", scheme=BERNOULLI, n=80, steps=3, **NEAREST)
+    scene = registry.get("scene", "lake-immersed").obj
+    dx = (scene.domain[1] - scene.domain[0]) / 80
+    dt = 0.45 * dx / np.sqrt(scene.g * result.fields.h.max())
+    assert result.diagnostics["dt_max"] == pytest.approx(dt, rel=1e-12)
+
+
+@pytest.mark.parametrize("key, value", [("flux", "hll"), ("source", "conservative-sph"), ("pair_average", "upwind")])
+def test_the_pair_term_is_the_scheme(registry, key, value):
+    with pytest.raises(ConfigError, match=f"takes no {key}"):
+        RunConfig(scene="goutal-sf", scheme=BERNOULLI, n=50, **{key: value}).resolve(registry)
+
+
+# -- against the cells scheme and the others ------------------------------------------------------
+
+def _cells_and_particles(registry, cells, particles, **config):
+    a = _run(registry, scheme=cells, **config)
+    b = _run(registry, scheme=particles, **NEAREST, **config)
+    return (float(np.abs(a.fields.h - b.fields.h).max()), float(np.abs(a.fields.q - b.fields.q).max()),
+            a.cost["steps"], b.cost["steps"])
+
+
+def test_nearest_neighbours_are_the_cells_scheme(registry):
+    """Cubic spline, h = dx, lattice: the particle scheme is the cells scheme fwave-bernoulli
+    (c_p = 1/2, 2 c_p = 1/dx) to round-off (SF from rest, N = 100, 2000 steps)."""
+    dh, dq, steps_cells, steps_particles = _cells_and_particles(registry, "fwave-bernoulli", BERNOULLI,
+                                                                scene="goutal-sf", n=100, steps=2000)
+    assert dh <= 1e-13 and dq <= 1e-13 and steps_cells == steps_particles
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cells, particles", [("fwave", TRAPEZOIDAL), ("fwave-bernoulli", BERNOULLI)])
+@pytest.mark.parametrize("scene", ["goutal-sf", "goutal-tf", "goutal-tfs", "dam-break"])
+def test_nearest_neighbours_are_the_cells_scheme_to_the_end(registry, cells, particles, scene):
+    """The same to each scene's end time (t = 600 s on the bumps)."""
+    dh, dq, _, _ = _cells_and_particles(registry, cells, particles, scene=scene, n=200)
+    assert dh <= 1e-13 and dq <= 1e-13
+
+
+@pytest.mark.slow
+def test_the_subcritical_depth_error_against_the_hybrid_scheme(registry):
+    """SF, N = 200, t = 600 s, L1(h - h_exact): the finding of the README (measured 1.56e-5
+    trapezoidal at h = dx, 8.8e-13 Bernoulli, against the hybrid scheme's sph-wb)."""
+    l1 = {scheme: _run(registry, scene="goutal-sf", scheme=scheme, n=200, **NEAREST).metrics["l1_h"]
+          for scheme in (TRAPEZOIDAL, BERNOULLI, "sph-wb")}
+    assert l1[TRAPEZOIDAL] == pytest.approx(1.56e-5, rel=0.01)
+    assert l1[BERNOULLI] <= 1e-11
+    assert l1["sph-wb"] / l1[TRAPEZOIDAL] > 1e2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("particles", [dict(NEAREST), dict(layout="jittered", jitter=0.1, operator="consistent"),
+                                       dict(layout="jittered", jitter=0.1, operator="consistent", h_ratio=2.0)],
+                         ids=["lattice", "jitter10-h1", "jitter10-h2"])
+def test_dam_break_converges_at_first_order_on_irregular_particles(registry, particles):
+    """The talk's dam break, N = 100 ... 800: EOC in L1(h) 0.77-0.82 on lattices and +-10 %
+    jitter alike (sph-wb: 0.77-0.83): the pair-wise wave split stays consistent."""
+    ns = [100, 200, 400, 800]
+    errors = [_run(registry, scene="dam-break", scheme=BERNOULLI, n=n, **particles).metrics["l1_h"] for n in ns]
+    rates = eoc(ns, errors)[1:]
+    assert np.all(rates >= 0.7) and np.all(rates <= 1.1)
