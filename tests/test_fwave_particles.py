@@ -157,7 +157,8 @@ def test_time_step_is_the_particle_cfl_rule(registry):
     deeper side, and sum_j w_j |W'_ij| = 1/dx with nearest neighbours on a lattice."""
     result = _run(registry, scene="lake-immersed", scheme=BERNOULLI, n=80, steps=3, **NEAREST)
     scene = registry.get("scene", "lake-immersed").obj
-    dx = (scene.domain[1] - scene.domain[0]) / 80
+    a, b = scene.domain.interval
+    dx = (b - a) / 80
     dt = 0.45 * dx / np.sqrt(scene.g * result.fields.h.max())
     assert result.diagnostics["dt_max"] == pytest.approx(dt, rel=1e-12)
 
