@@ -46,6 +46,7 @@ def test_bernoulli_keeps_the_subcritical_flow_exactly(registry):
     assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
 
 
+@pytest.mark.slow
 def test_every_integrator_reaches_the_same_steady_state(registry):
     """The steady state has delta_p = 0 on every pair, whatever the time stepping: the
     multi-stage loop (ssp-rk2) reaches it to round-off as Euler does (SF, N = 50)."""
@@ -101,8 +102,16 @@ def test_transcritical_flow_away_from_the_crest(registry, scheme, particles, cre
 
 # -- lakes at rest, mass, positivity -------------------------------------------------------------
 
-@pytest.mark.parametrize("scene", ["lake-immersed", "lake-wavy", "lake-emerged"])
-@pytest.mark.parametrize("particles", [NEAREST, IRREGULAR], ids=["lattice", "jitter30"])
+LAKES = [pytest.param("lake-immersed", NEAREST, id="immersed-lattice"),
+         pytest.param("lake-wavy", NEAREST, id="wavy-lattice"),
+         pytest.param("lake-emerged", NEAREST, id="emerged-lattice"),
+         pytest.param("lake-immersed", IRREGULAR, id="immersed-jitter30"),
+         pytest.param("lake-wavy", IRREGULAR, id="wavy-jitter30"),
+         # dry areas on irregular particles: a compiled combination of its own
+         pytest.param("lake-emerged", IRREGULAR, id="emerged-jitter30", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("scene, particles", LAKES)
 def test_lakes_stay_at_rest(registry, scene, particles):
     """max |hu| and max |h - h_rest| after 200 steps (measured: 0 for the Bernoulli Psi)."""
     result = _run(registry, scene=scene, scheme=BERNOULLI, n=80, steps=200, **particles)
