@@ -87,17 +87,37 @@ def test_the_trapezoidal_psi_drifts_with_several_neighbours(registry):
     assert _errors(registry, wide, "goutal-sf")[1].max() == pytest.approx(2.43e-6, rel=0.05)
 
 
+JITTER30_NEAREST = dict(layout="jittered", jitter=0.3, operator="consistent")  # h = dx: nearest faces only
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("scheme, particles, crest, elsewhere", [
-    (BERNOULLI, dict(kernel="cubic-spline", h_ratio=2.0), 1e-9, 1e-9),
-    (BERNOULLI, dict(IRREGULAR), 3e-5, 1e-8)])
-def test_transcritical_flow_away_from_the_crest(registry, scheme, particles, crest, elsewhere):
-    """TF, N = 200, t = 600 s: L-inf(q) within 0.5 of the crest and elsewhere (measured
-    4.7e-10 / 1.3e-10 at h = 2 dx; 1.2e-5 at the crest / 9.5e-10 on +-30 % jitter)."""
-    result = _run(registry, scene="goutal-tf", scheme=scheme, n=200, **particles)
+@pytest.mark.parametrize("scene, particles, t_end, tolerance", [
+    ("goutal-tf", NEAREST, 3000.0, 1e-9), ("goutal-tf", JITTER30_NEAREST, 600.0, 1e-12),
+    ("goutal-tfs", NEAREST, 600.0, 1e-8), ("goutal-tfs", JITTER30_NEAREST, 600.0, 1e-9)],
+    ids=["tf-lattice", "tf-jitter30", "tfs-lattice", "tfs-jitter30"])
+def test_transcritical_flows_with_nearest_faces(registry, scene, particles, t_end, tolerance):
+    """N = 200, L-inf(q) (TFS: |x - x_s| >= 0.5). Measured: TF 5.7e-10 at t = 3000 s (1.7e-8
+    at t = 600 s, a slow transient: the residual is still 1.3e-7 there), 1.5e-13 on +-30 %
+    jitter; TFS 8.0e-9 and 1.2e-10 away from the jump."""
+    result = _run(registry, scene=scene, scheme=BERNOULLI, n=200, t_end=t_end, **particles)
+    dq = _errors(registry, result, scene)[1]
+    if scene == "goutal-tfs":
+        dq = dq[np.abs(result.fields.x - jump_position(registry.get("scene", scene).obj)) >= 0.5]
+    assert dq.max() <= tolerance
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("particles", [dict(kernel="cubic-spline", h_ratio=2.0), dict(IRREGULAR)],
+                         ids=["cubic-h2", "jitter30-h2"])
+def test_the_sonic_crest_with_several_neighbours(registry, particles):
+    """TF, N = 200, t = 600 s at h = 2 dx: pairs that straddle the sonic crest or whose
+    Bernoulli curve cannot reach the other end are not at equilibrium (the Psi falls back to
+    the trapezoidal one there). Measured L-inf(q): 2.3e-5 / 1.7e-5 within 0.5 of the crest,
+    1.4e-6 elsewhere; a fixed point (the same at t = 3000 s)."""
+    result = _run(registry, scene="goutal-tf", scheme=BERNOULLI, n=200, **particles)
     dq = _errors(registry, result, "goutal-tf")[1]
     at_crest = np.abs(result.fields.x - 10.0) < 0.5
-    assert dq[at_crest].max() <= crest and dq[~at_crest].max() <= elsewhere
+    assert dq[at_crest].max() <= 3e-5 and dq[~at_crest].max() <= 2e-6
 
 
 # -- lakes at rest, mass, positivity -------------------------------------------------------------
@@ -143,8 +163,8 @@ def test_without_closure_mass_is_not_conserved(registry):
                                               ("dam-break-strong", NEAREST)])
 def test_hard_scenes_keep_the_depth_non_negative(registry, scene, particles):
     """CFL 0.45 to the scene's end time, N = 100: no negative depth (a run fails on one).
-    Thacker's wet/dry front needs the positivity switch (with the dry-side fallback alone
-    the f-waves empty a nearly dry particle at t = 0.96)."""
+    Thacker's wet/dry front needs the middle-depth test of dry_face (with the dry-side
+    fallback alone the f-waves empty a nearly dry particle: here at t = 1.91)."""
     result = _run(registry, scene=scene, scheme=BERNOULLI, n=100, cfl=0.45, **particles)
     assert result.fields.h.min() >= 0.0 and result.diagnostics["clamped_depths"] == 0
 
