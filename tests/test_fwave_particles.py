@@ -7,6 +7,8 @@ The default tests use three compiled combinations of the Bernoulli scheme (neare
 lattice; irregular particles with the consistent operator at h = 2 dx; the lattice with dry
 areas) and the cells one; everything with other combinations or long runs is ``slow``."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -14,12 +16,14 @@ from swebench.analysis.convergence import eoc, jump_position
 from swebench.core.config import RunConfig
 from swebench.core.errors import ConfigError
 from swebench.runner.run import run
+from swebench.runner.study import load_study
 
 BERNOULLI = "sph-fwave-bernoulli"
 TRAPEZOIDAL = "sph-fwave"
 NEAREST = dict(kernel="cubic-spline", h_ratio=1.0)  # nearest neighbours on a lattice: c_p = 1/2
 IRREGULAR = dict(layout="jittered", jitter=0.3, operator="consistent", h_ratio=2.0)  # +-30 %, 4-5 neighbours
 ROUND_OFF = 1e-12
+STUDY = Path(__file__).resolve().parents[1] / "studies" / "fwave_particles.toml"
 
 
 def _run(registry, **config):
@@ -190,6 +194,13 @@ def test_time_step_is_the_particle_cfl_rule(registry):
     dx = (b - a) / 80
     dt = 0.45 * dx / np.sqrt(scene.g * result.fields.h.max())
     assert result.diagnostics["dt_max"] == pytest.approx(dt, rel=1e-12)
+
+
+def test_the_shipped_study_resolves(registry):
+    runs = load_study(STUDY).runs
+    for config in runs:
+        config.resolve(registry)
+    assert {TRAPEZOIDAL, BERNOULLI, "fwave", "fwave-bernoulli", "sph-wb"} <= {c.scheme for c in runs}
 
 
 @pytest.mark.parametrize("key, value", [("flux", "hll"), ("source", "conservative-sph"), ("pair_average", "upwind")])
