@@ -51,10 +51,11 @@ def test_bernoulli_keeps_the_subcritical_flow_exactly(registry):
 
 
 @pytest.mark.slow
-def test_every_integrator_reaches_the_same_steady_state(registry):
+@pytest.mark.parametrize("integrator", ["ssp-rk2", "ssp-rk3"])
+def test_every_integrator_reaches_the_same_steady_state(registry, integrator):
     """The steady state has delta_p = 0 on every pair, whatever the time stepping: the
-    multi-stage loop (ssp-rk2) reaches it to round-off as Euler does (SF, N = 50)."""
-    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=50, integrator="ssp-rk2", **NEAREST)
+    multi-stage loops reach it to round-off as Euler does (SF, N = 50)."""
+    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=50, integrator=integrator, **NEAREST)
     dh, dq = _errors(registry, result, "goutal-sf")
     assert dq.max() <= 1e-10 and result.metrics["l1_h"] <= 1e-11
     assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
