@@ -136,10 +136,12 @@ LAKES = [pytest.param("lake-immersed", NEAREST, id="immersed-lattice"),
          pytest.param("lake-emerged", IRREGULAR, id="emerged-jitter30", marks=pytest.mark.slow)]
 
 
+@pytest.mark.parametrize("scheme", [BERNOULLI, pytest.param(TRAPEZOIDAL, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("scene, particles", LAKES)
-def test_lakes_stay_at_rest(registry, scene, particles):
-    """max |hu| and max |h - h_rest| after 200 steps (measured: 0 for the Bernoulli Psi)."""
-    result = _run(registry, scene=scene, scheme=BERNOULLI, n=80, steps=200, **particles)
+def test_lakes_stay_at_rest(registry, scheme, scene, particles):
+    """max |hu| and max |h - h_rest| after 200 steps (measured: 0 for the Bernoulli Psi, at
+    most 1.4e-15 for the trapezoidal one, which is exact at rest on any pair)."""
+    result = _run(registry, scene=scene, scheme=scheme, n=80, steps=200, **particles)
     h_rest, _ = registry.get("scene", scene).obj.exact(result.fields.x, 0.0)
     assert np.abs(result.fields.q).max() <= ROUND_OFF
     assert np.abs(result.fields.h - h_rest).max() <= ROUND_OFF
