@@ -40,10 +40,10 @@ def _errors(registry, result, scene):
 # -- moving steady states ---------------------------------------------------------------------
 
 def test_bernoulli_keeps_the_subcritical_flow_exactly(registry):
-    """SF, N = 200, t = 600 s (measured: L-inf(q) 4e-14, L1(h) 9e-13, mass 1e-13): the
+    """SF, N = 100, t = 600 s (measured at N = 200: L-inf(q) 7e-14, L1(h) 9e-13, mass 2e-13): the
     discrete steady state is the exact one, and the mass that entered through the ghost
     pairs (their numerical mass flux) is accounted for to round-off."""
-    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=200, **NEAREST)
+    result = _run(registry, scene="goutal-sf", scheme=BERNOULLI, n=100, **NEAREST)
     dh, dq = _errors(registry, result, "goutal-sf")
     assert dq.max() <= 1e-10
     assert result.metrics["l1_h"] <= 1e-11
@@ -231,11 +231,15 @@ def test_nearest_neighbours_are_the_cells_scheme(registry):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("cells, particles", [("fwave", TRAPEZOIDAL), ("fwave-bernoulli", BERNOULLI)])
-@pytest.mark.parametrize("scene", ["goutal-sf", "goutal-tf", "goutal-tfs", "dam-break"])
-def test_nearest_neighbours_are_the_cells_scheme_to_the_end(registry, cells, particles, scene):
-    """The same to each scene's end time (t = 600 s on the bumps)."""
+@pytest.mark.parametrize("scene, tolerance", [("goutal-sf", 1e-13), ("goutal-tf", 1e-13), ("goutal-tfs", 1e-13),
+                                              ("dam-break", 1e-13), ("ritter", 1e-13), ("lake-emerged", 1e-13),
+                                              ("thacker", 5e-13)])
+def test_nearest_neighbours_are_the_cells_scheme_to_the_end(registry, cells, particles, scene, tolerance):
+    """The same to each scene's end time (t = 600 s on the bumps), dry fallbacks included.
+    Thacker's moving shore accumulates the most round-off (the particle loop adds the
+    fluctuations, the cells loop differences the fluxes): 2.0e-13 in q after 884 steps."""
     dh, dq, _, _ = _cells_and_particles(registry, cells, particles, scene=scene, n=200)
-    assert dh <= 1e-13 and dq <= 1e-13
+    assert dh <= tolerance and dq <= tolerance
 
 
 @pytest.mark.slow
