@@ -1,7 +1,7 @@
 """The fluctuation (f-wave) schemes on particles, `sph-fwave` (trapezoidal Psi) and
 `sph-fwave-bernoulli` (Bernoulli Psi): moving steady states and lakes at rest to round-off,
 mass under closure, h >= 0 on the hard scenes, the cells scheme in the nearest-neighbour
-limit (docs/numerics.md, "Fluctuation schemes on particles"; README, Findings).
+limit (docs/numerics.md, section 14; README, Findings).
 
 The default tests use three compiled combinations of the Bernoulli scheme (nearest-neighbour
 lattice; irregular particles with the consistent operator at h = 2 dx; the lattice with dry

@@ -79,9 +79,12 @@ def _depth_scale(h, z, hx: bool) -> float:
 def simulate_particles(config, scene: Scene, registry, fwave: str | None = None) -> RunResult:
     """The hybrid SPH-FV scheme (spec sections 3-4) with any kernel, flux, averages and source;
     with ``fwave`` ("trapezoidal" or "bernoulli", the pair's Psi) the fluctuation scheme on
-    the same pairs instead (docs/numerics.md, "Fluctuation schemes on particles")."""
+    the same pairs instead (docs/numerics.md, section 14)."""
     t0 = time.perf_counter()
-    plugins, flags = _particle_plugins(config, scene, registry) if fwave is None else _particle_fwave_flags(config, scene, fwave)
+    if fwave is None:
+        plugins, flags = _particle_plugins(config, scene, registry)
+    else:
+        plugins, flags = _particle_fwave_flags(config, scene, fwave)
     kernel = registry.get("kernel", config.kernel).obj
     if scene.dimension not in kernel.normalisation:
         declared = ", ".join(map(str, sorted(kernel.normalisation)))
