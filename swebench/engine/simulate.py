@@ -76,11 +76,15 @@ def _depth_scale(h, z, hx: bool) -> float:
     return float(np.max(h + z if hx else h)) or 1.0
 
 
-def simulate_particles(config, scene: Scene, registry) -> RunResult:
-    """The hybrid SPH-FV scheme (spec sections 3-4) with any kernel, flux, averages and source."""
+def simulate_particles(config, scene: Scene, registry, fwave: str | None = None) -> RunResult:
+    """The hybrid SPH-FV scheme (spec sections 3-4) with any kernel, flux, averages and source;
+    with ``fwave`` ("trapezoidal" or "bernoulli", the pair's Psi) the fluctuation scheme on
+    the same pairs instead (docs/numerics.md, section 14)."""
     t0 = time.perf_counter()
-    flux, pair, source_entry = _plugins(config, registry)
-    xbar = registry.get("average", config.xbar_average).obj
+    if fwave is None:
+        plugins, flags = _particle_plugins(config, scene, registry)
+    else:
+        plugins, flags = _particle_fwave_flags(config, scene, fwave)
     kernel = registry.get("kernel", config.kernel).obj
     if scene.dimension not in kernel.normalisation:
         declared = ", ".join(map(str, sorted(kernel.normalisation)))
@@ -111,15 +115,13 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     nb = neighbours(pairs, ghosted.real)
     ghost_pair, ghost_weight = ghost_pairs(pairs, ghosted)
     kinds, values = boundary_codes(scene)
-    flags = _flags(scene, source_entry)
     flags.update(neighbour_layout(nb))
     flags.update(_integrator_flags(config, registry))
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
-    module = codegen.build(("_common.py", "_sph_loop.py"),
-                           {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj},
-                           flags, compiled=config.compiled)
+    templates = ("_common.py", "_fwave.py", "_sph_loop.py") if flags["FWAVE"] else ("_common.py", "_sph_loop.py")
+    module = codegen.build(templates, plugins, flags, compiled=config.compiled)
     m, n_pairs = x.size, pairs.left.size
     scratch = [np.zeros(m) for _ in range(4)] + [np.zeros(n_pairs) for _ in range(4)] + [np.zeros(m), np.zeros(m)]
     scratch += _stage_arrays(config, registry, m)
@@ -143,6 +145,23 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
         result.diagnostics["xbar_outside_range"] = int(diag[5])
         result.diagnostics["xbar_max_excursion"] = float(diag[6])
     return result
+
+
+def _particle_plugins(config, scene: Scene, registry) -> tuple[dict, dict]:
+    """The hybrid scheme's plugin functions by role, and its compile-time flags."""
+    flux, pair, source_entry = _plugins(config, registry)
+    xbar = registry.get("average", config.xbar_average).obj
+    flags = _flags(scene, source_entry)
+    flags.update(FWAVE=False, PSI_BERNOULLI=False)
+    return {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj}, flags
+
+
+def _particle_fwave_flags(config, scene: Scene, psi: str) -> tuple[dict, dict]:
+    """The fluctuation scheme on particles: no plugin functions (its pair term is the f-wave
+    solver of _fwave.py), on (h, hu), with the pair's Psi (one of FWAVE_PSI) compiled in."""
+    if psi not in FWAVE_PSI:
+        raise ConfigError(f"f-wave scheme {config.scheme!r}: psi {psi!r} is not one of {', '.join(FWAVE_PSI)}")
+    return {}, {"HX_VARIABLES": False, "DRY": bool(scene.dry), "FWAVE": True, "PSI_BERNOULLI": psi == "bernoulli"}
 
 
 def _operator_name(config) -> str:
