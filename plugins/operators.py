@@ -15,6 +15,7 @@ antisymmetry (c_RL = -c_LR, w_R c_right = w_L c_left) makes the scheme conservat
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
@@ -30,6 +31,13 @@ FACE_FLOOR = 0.05
 SHIFT = 1e-14
 #: Faces weigh at least as much as this fraction of the largest one in the least-norm objective.
 WEIGHT_FLOOR = 1e-3
+#: The second, smaller shift, for the systems whose refinement stalls under SHIFT.
+RETRY_SHIFT = 1e-18
+#: Refinement steps without a new best residual the RETRY_SHIFT solve waits.
+PATIENCE = 20
+#: Largest half-bandwidth of the normal matrix solved by banded Cholesky (cost n band^2);
+#: 1D sets have 5-15 (h/dx = 1 ... 2, supports 2h and 3h), periodic ones ~n (sparse LU).
+MAX_BAND = 40
 #: Refinement stops at ROUND_OFF (the constraints' right-hand side is 1), when the residual
 #: stops falling by 10 % per step, or after REFINEMENTS steps.
 REFINEMENTS = 200
@@ -71,23 +79,31 @@ def consistent_operator(positions, volume, geometry, c_left, c_right, constraine
 
 def _constraints(volume, geometry, face, n_faces, constrained):
     """The linear constraints A c = b on the faces: closure (d rows) and consistency
-    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together."""
+    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together.
+
+    A is assembled once, in CSC (a face per column, so the free faces are a cheap column
+    slice), from one preallocated COO triple: every pair writes its d + d(d+1)/2 entries at
+    each constrained end. Rows ordered by particle make A A^T banded in 1D (non-periodic)."""
     d = geometry.dimension
     upper = [(k, m) for k in range(d) for m in range(k, d)]
     per = d + len(upper)
     row_of = np.full(volume.size, -1, dtype=np.int64)
     row_of[constrained] = np.arange(int(constrained.sum())) * per
+    normal = geometry.normal
     rows, cols, vals = [], [], []
     for end, sign in ((geometry.left, 1.0), (geometry.right, -1.0)):
-        use = row_of[end] >= 0
-        base, f, normal = row_of[end][use], face[use], geometry.normal[use]
-        for k in range(d):  # closure: the normal seen from this end (n_RL = -n_LR)
-            rows.append(base + k), cols.append(f), vals.append(sign * normal[:, k])
-        r_over_w = geometry.distance[use] / volume[end][use]
+        use = np.nonzero(row_of[end] >= 0)[0]
+        base = row_of[end[use]]
+        entry = np.empty((use.size, per))
+        entry[:, :d] = sign * normal[use]  # closure: the normal seen from this end (n_RL = -n_LR)
+        r_over_w = geometry.distance[use] / volume[end[use]]
         for j, (k, m) in enumerate(upper):  # consistency: r n n^T is the same from both ends
-            rows.append(base + d + j), cols.append(f), vals.append(r_over_w * normal[:, k] * normal[:, m])
+            entry[:, d + j] = r_over_w * normal[use, k] * normal[use, m]
+        rows.append((base[:, None] + np.arange(per)).ravel())
+        cols.append(np.repeat(face[use], per))
+        vals.append(entry.ravel())
     n_rows = int(constrained.sum()) * per
-    matrix = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+    matrix = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(n_rows, n_faces))
     rhs = np.zeros(n_rows)
     for j, (k, m) in enumerate(upper):
@@ -106,48 +122,129 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
     scale = np.maximum(c0, WEIGHT_FLOOR * c0.max())
     fixed = np.zeros(c0.size, dtype=bool)
     for _ in range(MAX_CLIPS):
-        c, residual = _least_norm(matrix, rhs, c0, scale, fixed, FACE_FLOOR)
-        if residual > TOLERANCE and fixed.any():
-            c, residual = _least_norm(matrix, rhs, c0, scale, fixed, 0.0)
-        if residual > TOLERANCE:
-            raise ConfigError(f"operator consistent: closure and consistency cannot be met with positive faces "
-                              f"(residual {residual:.2e}); the particle set has too few neighbours, increase h_ratio")
+        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed)
         low = ~fixed & (c < FACE_FLOOR * c0)
         if not low.any():
+            if residual > TOLERANCE:
+                raise ConfigError(f"operator consistent: closure and consistency cannot be met with positive faces "
+                                  f"(residual {residual:.2e}); the particle set has too few neighbours, "
+                                  "increase h_ratio")
             return c
+        # A solve short of TOLERANCE with faces below the floor is clipped all the same: the
+        # clipped faces (support's edge: c0 ~ 1e-12 max c0, c ~ -1e8 c0) are what make the
+        # constraints nearly redundant (quintic spline at h = dx, ±30 %).
         fixed |= low
     p = int(np.nonzero(low)[0][0])
     raise ConfigError(f"operator consistent: no correction keeps every face positive after {MAX_CLIPS} clips "
                       f"(face of {_where(positions, geometry, first[p])}); increase h_ratio")
 
 
-def _least_norm(matrix, rhs, c0, scale, fixed, floor):
+def _solve_with_fixed(matrix, rhs, c0, scale, fixed):
+    """The least-norm faces with the fixed ones at the floor, else dropped (0), and the residual.
+
+    Each attempt runs only if the previous ones missed TOLERANCE; the RETRY_SHIFT ones serve the
+    nearly redundant constraints (Gaussian at h = dx, ±30 %: eigenvalues of M M^T down to 1e-18
+    of the largest) whose refinement under SHIFT converges too slowly. A system that is exactly
+    singular without the shift (redundant constraints) skips them."""
+    floors = (FACE_FLOOR, 0.0) if fixed.any() else (FACE_FLOOR,)
+    best = (None, np.inf)
+    for shift in (SHIFT, RETRY_SHIFT):
+        for floor in floors:
+            try:
+                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift)
+            except RuntimeError:  # SuperLU: "Factor is exactly singular"
+                continue
+            if residual <= TOLERANCE:
+                return c, residual
+            if residual < best[1]:
+                best = (c, residual)
+    return best
+
+
+def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift):
     """The least-norm solution in y = (c - c0) / scale of the free faces, the fixed ones at
     floor * c0, and the largest constraint residual.
 
     Normal equations (M M^T + shift) lambda = r with M = A diag(scale) on the free faces,
     refined until the residual is round-off: the shift keeps a rank-deficient system (a lattice
-    with nearest neighbours is exactly consistent, with redundant equations) factorisable."""
-    y = np.where(fixed, (floor - 1.0) * c0 / scale, 0.0)
-    base = matrix @ c0
-    scaled = matrix @ sp.diags(scale)
-    free = scaled[:, np.nonzero(~fixed)[0]]
-    normal = (free @ free.T).tocsc()
-    shift = SHIFT * max(float(normal.diagonal().max()), 1e-300)
-    solve = spla.splu((normal + shift * sp.identity(normal.shape[0], format="csc")).tocsc(),
-                      permc_spec="COLAMD").solve
-    # Refine to round-off: the lake at rest needs closure to round-off (a closure defect e
-    # leaves a current of order e g H^2 dt per step), not only to TOLERANCE.
-    best = np.inf
+    with nearest neighbours is exactly consistent, with redundant equations) factorisable.
+    M M^T has eigenvalues down to 1e-16 of the largest on jittered sets (near-redundancy: the
+    discrete divergence theorem, sum_i (2 x_i closure_i + w_i consistency_i) involves only
+    boundary faces), so the faces are the least-norm ones only to what refinement reaches."""
+    free_index, fixed_index = np.nonzero(~fixed)[0], np.nonzero(fixed)[0]
+    scaled = _scale_columns(matrix, scale)
+    free = scaled[:, free_index]
+    y_fixed = (floor - 1.0) * c0[fixed_index] / scale[fixed_index]
+    start = rhs - matrix @ c0 - scaled[:, fixed_index] @ y_fixed
+    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT)
+    y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
+    c = c0.copy()
+    c[fixed_index] = floor * c0[fixed_index]
+    c[free_index] += scale[free_index] * y
+    return c, size
+
+
+def _scale_columns(matrix, scale):
+    """A diag(scale) for a CSC matrix A, without a sparse product."""
+    scaled = matrix.copy()
+    scaled.data *= np.repeat(scale, np.diff(scaled.indptr))
+    return scaled
+
+
+def _refine(free, start, solve, y, patience=0):
+    """Iterative refinement of M y = start from y: until the residual is round-off, stops
+    falling by 10 % per step, or REFINEMENTS steps. Returns y and its largest residual.
+
+    Round-off, not only TOLERANCE: the lake at rest needs closure to round-off (a closure
+    defect e leaves a current of order e g H^2 dt per step). With ``patience`` > 0 (the nearly
+    unshifted retry, whose residual falls by a factor 100 over 30 steps, but not monotonically)
+    it goes on for that many steps without a new best and returns the best y."""
+    best, best_y, waited = np.inf, y, 0
     for _ in range(REFINEMENTS):
-        residual = rhs - base - scaled @ y
+        residual = start - free @ y
         size = float(np.abs(residual).max())
-        if size <= ROUND_OFF or size > 0.9 * best:
-            break
-        best = size
-        y[~fixed] += free.T @ solve(residual)
-    residual = rhs - base - scaled @ y
-    return np.where(fixed, floor * c0, c0 + scale * y), float(np.abs(residual).max())
+        if size <= ROUND_OFF:
+            return y, size
+        if size > 0.9 * best:
+            if waited >= patience:
+                return (y, size) if not patience else (best_y, best)
+            waited += 1
+        else:
+            best, best_y, waited = size, y, 0
+        y = y + free.T @ solve(residual)
+    size = float(np.abs(start - free @ y).max())
+    return (y, size) if not patience or size < best else (best_y, best)
+
+
+def _normal_solver(normal, shift, banded=True):
+    """solve(r) = (N + shift max diag(N) I)^-1 r for the symmetric normal matrix N.
+
+    With rows ordered by particle, N is banded in 1D (a particle's rows meet only those of the
+    particles within two supports): a banded Cholesky factorisation (LAPACK pbtrf) is then
+    several times faster than a general sparse LU. Wide bands (periodic sets, whose faces
+    across the ends couple the first and last particles) and factorisations that are not
+    positive to round-off take the sparse LU (SuperLU, COLAMD ordering), and so does a nearly
+    unshifted system (``banded=False``): with eigenvalues near 1e-18 of the largest, refinement
+    with the sparse LU converged in 5 steps where the banded Cholesky took 28."""
+    n = normal.shape[0]
+    shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
+    # N is symmetric: its CSC arrays are its CSR arrays, whichever format the product returned.
+    row = np.repeat(np.arange(n), np.diff(normal.indptr))
+    offset = normal.indices - row  # >= 0 in the upper triangle
+    band = int(offset.max(initial=0))
+    if banded and band <= MAX_BAND:
+        upper = offset >= 0
+        banded = np.zeros((band + 1, n))  # LAPACK upper band storage: banded[band + i - j, j] = N_ij
+        banded.ravel()[(band - offset[upper]) * n + normal.indices[upper]] = normal.data[upper]
+        banded[band] += shift
+        try:
+            factor = sla.cholesky_banded(banded, check_finite=False)
+        except sla.LinAlgError:
+            pass
+        else:
+            return lambda r: sla.cho_solve_banded((factor, False), r, check_finite=False)
+    shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
+    return spla.splu(shifted, permc_spec="COLAMD").solve
 
 
 def _where(positions, geometry, p) -> str:

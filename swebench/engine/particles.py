@@ -236,17 +236,27 @@ def faces(ghosted: GhostedSet, pairs: Pairs, periodic: bool) -> np.ndarray:
     (k, i's copy) at the other end. At a mirror boundary (wall, inflow, outflow) the pairs
     (k's mirror, i) and (i's mirror, k) are mirror images of one another: equal faces keep the
     mass through the wall zero, as the kernel's own coefficients do. Real pairs are their own face."""
-    identity = np.arange(ghosted.x.size)
+    n = ghosted.x.size
+    identity = np.arange(n, dtype=np.int64)
     identity[ghosted.ghost] = ghosted.mirror
     a, b = identity[pairs.left], identity[pairs.right]
     if periodic:
-        key = np.stack((a, b))
+        key = _face_key(a, b)
     else:
-        ghost_side = np.full(ghosted.x.size, -1)
+        ghost_side = np.full(n, -1, dtype=np.int64)
         ghost_side[ghosted.ghost] = ghosted.side
         side = np.maximum(ghost_side[pairs.left], ghost_side[pairs.right])  # -1: a real pair
-        key = np.stack((np.minimum(a, b), np.maximum(a, b), side))
-    return np.unique(key, axis=1, return_inverse=True)[1].astype(np.int64).ravel()
+        key = _face_key(np.minimum(a, b), np.maximum(a, b), side + 1, 3)
+    return np.unique(key, return_inverse=True)[1].astype(np.int64).ravel()
+
+
+def _face_key(a, b, c=None, c_range=1):
+    """One int64 per pair ordered as the tuples (a, b, c) are, 0 <= a, b < n, 0 <= c < c_range:
+    sorting integers is several times faster than ``np.unique(axis=1)`` on the stacked tuples,
+    and gives the same face numbers. (n^2 c_range < 2^63 up to 1.7e9 particles with c_range 3.)"""
+    n = max(int(a.max(initial=0)), int(b.max(initial=0))) + 1
+    key = a.astype(np.int64) * n + b
+    return key if c is None else key * c_range + c
 
 
 def apply_operator(operator, pairs: Pairs, ghosted: GhostedSet, periodic: bool) -> Pairs:
