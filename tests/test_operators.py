@@ -246,3 +246,60 @@ def test_the_battery_fails_an_operator_that_breaks_its_declared_closure(tmp_path
     report = check(load_registry([str(plugin)]), "operator", "fake-closed")
     assert not report.ok
     assert {c.name for c in report.failed} >= {"closure[jittered 30 %]"}
+
+
+# -- the fast build (issue #12, item 4) ----------------------------------------------------------
+
+def _faces_by_unique_columns(ghosted, pairs, periodic):
+    """The former numbering of faces, np.unique(axis=1) on stacked (a, b[, side]) columns."""
+    identity = np.arange(ghosted.x.size)
+    identity[ghosted.ghost] = ghosted.mirror
+    a, b = identity[pairs.left], identity[pairs.right]
+    if periodic:
+        key = np.stack((a, b))
+    else:
+        ghost_side = np.full(ghosted.x.size, -1)
+        ghost_side[ghosted.ghost] = ghosted.side
+        side = np.maximum(ghost_side[pairs.left], ghost_side[pairs.right])
+        key = np.stack((np.minimum(a, b), np.maximum(a, b), side))
+    return np.unique(key, axis=1, return_inverse=True)[1].ravel()
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_integer_face_keys_number_the_faces_as_the_stacked_columns_did(registry, periodic):
+    from swebench.engine.particles import faces
+
+    ghosted, raw, _ = operator_pairs(registry, op(registry, "sph"), n=300, **JIT30)
+    assert np.array_equal(faces(ghosted, raw, periodic), _faces_by_unique_columns(ghosted, raw, periodic))
+
+
+@pytest.mark.parametrize("layout", [dict(layout="jittered", jitter=0.1, seed=1), JIT30], ids=["10%", "30%"])
+def test_banded_cholesky_and_sparse_lu_give_the_same_faces(registry, monkeypatch, layout):
+    # The banded solve (1D normal matrix, half-bandwidth 7 at h = 1.5 dx) against the sparse
+    # LU of before. Not to 1e-12: M M^T has eigenvalues down to 1e-16 of the largest, and
+    # refinement stops where the residual stalls, so round-off moves the faces by ~1e-10
+    # (measured 1.6e-10 at N = 200; 1e-3 at N = 2000, ±30 %, between any two formulations).
+    from swebench.plugins import operators
+
+    consistent = op(registry, "consistent")
+    ghosted, _, banded = operator_pairs(registry, consistent, n=200, **layout)
+    monkeypatch.setattr(operators, "MAX_BAND", -1)  # every system to the sparse LU
+    _, _, general = operator_pairs(registry, consistent, n=200, **layout)
+    gap = np.abs(banded.c_left - general.c_left).max() / np.abs(general.c_left).max()
+    assert 0.0 < gap <= 1e-8
+    real = np.zeros(ghosted.x.size, dtype=bool)
+    real[ghosted.real] = True
+    for pairs in (banded, general):
+        assert max(operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right, real)) <= 1e-9
+
+
+@pytest.mark.parametrize("kernel, n", [("quintic-spline", 200), ("gaussian", 800)])
+def test_wide_kernels_at_h_equal_dx_on_30_percent_jitter_get_a_consistent_operator(registry, kernel, n):
+    # Support 3 dx: the quintic spline's first solve stops at residual 1.1e-9 with faces at
+    # the support's edge at -1.5e8 c0 (clipping them cures it); the Gaussian's at 1.3e-9 with
+    # every face positive (refinement under the 1e-14 shift stalls; RETRY_SHIFT converges).
+    layout = dict(n=n, kernel=kernel, h_ratio=1.0, **JIT30)
+    consistent = op(registry, "consistent")
+    assert defect(registry, consistent, 0, **layout).value <= 1e-9
+    assert defect(registry, consistent, 1, **layout).value <= 1e-9
+    assert positivity(registry, consistent, **layout).value >= 0.0

@@ -84,7 +84,7 @@ COLUMNS = ("scene", "combination", "scheme", "flux", "kernel", "h_ratio", "layou
            "max_stable_cfl", "nonneg_at_045", "min_h_045", "tv_increase", "oscillations", "spurious_q",
            "amplification_045", "runs", "reason_045")
 # Keys besides scheme, flux, kernel and h/dx that name a combination.
-_OTHER_KEYS = ("layout", "jitter", "renormalise", "source", "pair_average", "xbar_average")
+_OTHER_KEYS = ("layout", "jitter", "renormalise", "operator", "source", "pair_average", "xbar_average")
 
 
 # -- bisection -------------------------------------------------------------------------------
