@@ -17,8 +17,8 @@ from swebench.runner.study import load_study
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ROOT / "studies"
 #: Target: EOC >= 0.8 in L1(h). Measured over N = 100 ... 1600: 0.798-0.834, the step EOCs
-#: rising with N (0.76-0.80 from 100 to 200, 0.825-0.90 from 800 to 1600): the finest step
-#: meets it everywhere, and the whole range does to 0.01 (quintic and Gaussian at h = 2 dx).
+#: growing with N (0.76-0.83 from 100 to 200, 0.825-0.90 from 800 to 1600): the finest step
+#: meets it everywhere, the whole range to 0.002 (quintic and Gaussian at h = 2 dx).
 EOC_TARGET = 0.8
 WHOLE_RANGE_EOC = 0.79
 #: Target: the ±30 % jittered errors within 10 % of the lattice ones (L1 of h, L2 of q).
