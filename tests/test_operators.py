@@ -303,3 +303,24 @@ def test_wide_kernels_at_h_equal_dx_on_30_percent_jitter_get_a_consistent_operat
     assert defect(registry, consistent, 0, **layout).value <= 1e-9
     assert defect(registry, consistent, 1, **layout).value <= 1e-9
     assert positivity(registry, consistent, **layout).value >= 0.0
+
+
+# -- studies with the operator as a swept key (issue #12, item 5) --------------------------------
+
+def test_the_talks_table_and_the_stability_map_tell_operators_apart(registry):
+    import pandas as pd
+
+    from swebench.analysis import stability
+    from swebench.analysis.tables import paper_table
+
+    base = dict(scene="goutal-tf", scheme="sph-wb", flux="hll", kernel="cubic-spline", h_ratio=1.5, n=200,
+                l2dx_q=0.02, status="ok")
+    runs = pd.DataFrame([dict(base, operator=name, layout=layout, jitter=jitter, l2_q=0.08, linf_q=0.03)
+                         for name in ("sph", "consistent") for layout, jitter in (("uniform", 0.0), ("jittered", 0.3))])
+    table = paper_table(runs)
+    assert len(table) == 4 and {"operator", "layout", "jitter"} <= set(table.columns)  # equal errors, four rows
+    assert sorted(table["operator"]) == ["consistent", "consistent", "sph", "sph"]
+    names = {stability.stability_of(RunConfig(scene="lake-immersed", scheme="sph-wb", n=20, steps=1, h_ratio=1.5,
+                                              operator=name, **JIT30), registry)["combination"]
+             for name in ("sph", "consistent")}
+    assert len(names) == 2 and any("operator=consistent" in name for name in names)
