@@ -76,12 +76,13 @@ def positivity(registry, operator, **layout) -> Measure:
 
 
 def build_cost(registry, operator, n=COST_N) -> Measure:
-    """Seconds to build the operator for n particles (±10 % jitter, h = 1.5 dx): a measurement."""
+    """Process CPU seconds to build the operator for n particles (±10 % jitter, h = 1.5 dx), face
+    numbering included: a measurement (CPU time, not wall time, on a shared machine)."""
     ghosted, raw, _ = operator_pairs(registry, operator, n=n, layout="jittered", jitter=0.1, seed=1)
-    start = time.perf_counter()
+    start = time.process_time()
     apply_operator(operator, raw, ghosted, periodic=False)
-    seconds = time.perf_counter() - start
-    return Measure(seconds, True, "a measurement", f"{n} particles")
+    seconds = time.process_time() - start
+    return Measure(seconds, True, "a measurement", f"{n} particles, process CPU seconds")
 
 
 def operator_battery(entry, registry) -> Iterator[Item]:
