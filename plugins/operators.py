@@ -45,7 +45,8 @@ ROUND_OFF = 5e-14
 #: Rounds of clipping faces below the floor and solving again (measured: 1 or 2).
 MAX_CLIPS = 50
 #: Constraint residual (the right-hand side is 1) the correction must reach. Nearly redundant
-#: constraints (jittered sets) converge slowly under the shift: 1e-13 on most sets, 1e-10 at worst.
+#: constraints (jittered sets) converge slowly under the shift: 1e-13 on most sets at N = 100,
+#: 8e-10 at N = 2e5 with ±30 % jitter.
 TOLERANCE = 1e-9
 
 
@@ -166,9 +167,9 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift):
     floor * c0, and the largest constraint residual.
 
     Normal equations (M M^T + shift) lambda = r with M = A diag(scale) on the free faces,
-    refined until the residual is round-off: the shift keeps a rank-deficient system (a lattice
-    with nearest neighbours is exactly consistent, with redundant equations) factorisable.
-    M M^T has eigenvalues down to 1e-16 of the largest on jittered sets (near-redundancy: the
+    refined until the residual is round-off or stalls: the shift keeps a rank-deficient system
+    (a lattice with nearest neighbours is exactly consistent, with redundant equations)
+    factorisable. M M^T has eigenvalues down to 1e-16 of the largest on jittered sets (near-redundancy: the
     discrete divergence theorem, sum_i (2 x_i closure_i + w_i consistency_i) involves only
     boundary faces), so the faces are the least-norm ones only to what refinement reaches."""
     free_index, fixed_index = np.nonzero(~fixed)[0], np.nonzero(fixed)[0]
@@ -234,11 +235,11 @@ def _normal_solver(normal, shift, banded=True):
     band = int(offset.max(initial=0))
     if banded and band <= MAX_BAND:
         upper = offset >= 0
-        banded = np.zeros((band + 1, n))  # LAPACK upper band storage: banded[band + i - j, j] = N_ij
-        banded.ravel()[(band - offset[upper]) * n + normal.indices[upper]] = normal.data[upper]
-        banded[band] += shift
+        storage = np.zeros((band + 1, n))  # LAPACK upper band storage: storage[band + i - j, j] = N_ij
+        storage.ravel()[(band - offset[upper]) * n + normal.indices[upper]] = normal.data[upper]
+        storage[band] += shift
         try:
-            factor = sla.cholesky_banded(banded, check_finite=False)
+            factor = sla.cholesky_banded(storage, check_finite=False)
         except sla.LinAlgError:
             pass
         else:
