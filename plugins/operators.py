@@ -83,13 +83,16 @@ def _constraints(volume, geometry, face, n_faces, constrained):
     (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together.
 
     A is assembled once, in CSC (a face per column, so the free faces are a cheap column
-    slice), from one preallocated COO triple: every pair writes its d + d(d+1)/2 entries at
-    each constrained end. Rows ordered by particle make A A^T banded in 1D (non-periodic)."""
+    slice), from one COO triple converted once: every pair writes its d + d(d+1)/2 entries at
+    each constrained end (32-bit indices while they fit: half the memory traffic of the
+    conversion). Rows ordered by particle make A A^T banded in 1D (non-periodic)."""
     d = geometry.dimension
     upper = [(k, m) for k in range(d) for m in range(k, d)]
     per = d + len(upper)
-    row_of = np.full(volume.size, -1, dtype=np.int64)
-    row_of[constrained] = np.arange(int(constrained.sum())) * per
+    n_rows = int(constrained.sum()) * per
+    index = np.int32 if max(n_rows, n_faces) < 2 ** 31 else np.int64
+    row_of = np.full(volume.size, -1, dtype=index)
+    row_of[constrained] = np.arange(0, n_rows, per, dtype=index)
     normal = geometry.normal
     rows, cols, vals = [], [], []
     for end, sign in ((geometry.left, 1.0), (geometry.right, -1.0)):
@@ -100,10 +103,9 @@ def _constraints(volume, geometry, face, n_faces, constrained):
         r_over_w = geometry.distance[use] / volume[end[use]]
         for j, (k, m) in enumerate(upper):  # consistency: r n n^T is the same from both ends
             entry[:, d + j] = r_over_w * normal[use, k] * normal[use, m]
-        rows.append((base[:, None] + np.arange(per)).ravel())
-        cols.append(np.repeat(face[use], per))
+        rows.append((base[:, None] + np.arange(per, dtype=index)).ravel())
+        cols.append(np.repeat(face[use].astype(index), per))
         vals.append(entry.ravel())
-    n_rows = int(constrained.sum()) * per
     matrix = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                            shape=(n_rows, n_faces))
     rhs = np.zeros(n_rows)
@@ -230,13 +232,18 @@ def _normal_solver(normal, shift, banded=True):
     n = normal.shape[0]
     shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
     # N is symmetric: its CSC arrays are its CSR arrays, whichever format the product returned.
-    row = np.repeat(np.arange(n), np.diff(normal.indptr))
-    offset = normal.indices - row  # >= 0 in the upper triangle
+    column = normal.indices
+    if (2 * MAX_BAND + 1) * n >= 2 ** 31:
+        column = column.astype(np.int64)
+    row = np.repeat(np.arange(n, dtype=column.dtype), np.diff(normal.indptr))
+    offset = column - row  # >= 0 in the upper triangle
     band = int(offset.max(initial=0))
     if banded and band <= MAX_BAND:
-        upper = offset >= 0
-        storage = np.zeros((band + 1, n))  # LAPACK upper band storage: storage[band + i - j, j] = N_ij
-        storage.ravel()[(band - offset[upper]) * n + normal.indices[upper]] = normal.data[upper]
+        # Every entry at full[band - offset, column]: the upper triangle fills rows 0 ... band,
+        # LAPACK's upper band storage (storage[band + i - j, j] = N_ij), with no masking.
+        full = np.zeros((2 * band + 1, n))
+        full.ravel()[(band - offset) * n + column] = normal.data
+        storage = full[:band + 1]
         storage[band] += shift
         try:
             factor = sla.cholesky_banded(storage, check_finite=False)
