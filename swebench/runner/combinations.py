@@ -15,7 +15,7 @@ COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar
                     "layout", "jitter", "reconstruction", "integrator", "cfl", "order", "limiter")
 # Every run choice that can tell two runs apart, N and the scene aside (t_end follows from
 # the scene; a row's "steps" is the count taken, not asked).
-CHOICE_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "operator", "seed", "steady_tol", "max_dt_halvings")
+CHOICE_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
 # The "off" value of an option (uniform layout, no jitter, no renormalisation): left out of
 # names, so that runs without the option keep their short names.
 OFF_VALUES = ("uniform", "0", "0.0", "False")
