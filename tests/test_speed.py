@@ -177,10 +177,11 @@ def test_cost_at_error_interpolates_log_log_and_never_extrapolates():
     # error = 1 / cost^2: the cost at error e is e^(-1/2) exactly on a log-log line.
     costs = [1.0, 10.0, 100.0]
     errors = [1.0, 1e-2, 1e-4]
-    assert cost_at_error(costs, errors, 1e-3) == pytest.approx(10 ** 1.5, rel=1e-12)
-    assert cost_at_error(costs, errors, 1e-2) == pytest.approx(10.0, rel=1e-12)
-    assert np.isnan(cost_at_error(costs, errors, 1e-5))  # below the finest run: not reached
-    assert np.isnan(cost_at_error(costs, errors, 2.0))
+    assert cost_at_error(costs, errors, 1e-3)[0] == pytest.approx(10 ** 1.5, rel=1e-12)
+    assert cost_at_error(costs, errors, 1e-2) == (pytest.approx(10.0, rel=1e-12), False)
+    assert np.isnan(cost_at_error(costs, errors, 1e-5)[0])  # below the finest run: not reached
+    # Above the coarsest run's error: its cost is an upper bound (a coarser run would be cheaper).
+    assert cost_at_error(costs, errors, 2.0) == (1.0, True)
 
 
 def test_equal_error_table_gives_each_combination_its_cost_relative_to_the_reference():
@@ -201,6 +202,11 @@ def test_equal_error_table_gives_each_combination_its_cost_relative_to_the_refer
     assert list(equal.columns) == ["scene", "reference_n", "l1_h", "reference_cost", "fast", "slow"]
     assert len(equal) == 8 and set(equal.scene) == {"goutal-sf", "goutal-tf"}
     assert np.allclose(equal["fast"], 0.1, rtol=1e-12) and np.allclose(equal["slow"], 4.0, rtol=1e-12)
+    # A combination more accurate than the reference at its coarsest run is bounded, not interpolated.
+    exact = pd.DataFrame([{"scene": "goutal-sf", "combination": "exact", "n": n, "cpu_loop": n / 100.0, "l1_h": 1e-13}
+                          for n in (100, 200)])
+    bounded = equal_error_table(pd.concat([table, exact]), "pyclaw")
+    assert list(bounded[bounded.scene == "goutal-sf"]["exact"]) == ["<= 0.01", "<= 0.005", "<= 0.0025", "<= 0.00125"]
     with pytest.raises(ConfigError, match="matches 0 combinations"):
         equal_error_table(table, "clawpack")
     with pytest.raises(ConfigError, match="matches 2 combinations"):

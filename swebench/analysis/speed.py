@@ -51,25 +51,28 @@ def work_precision_table(df: pd.DataFrame) -> pd.DataFrame:
     return ok[[c for c in columns if c in ok]].sort_values(order).reset_index(drop=True)
 
 
-def cost_at_error(costs, errors, target: float) -> float:
-    """The cost at which a combination's error reaches ``target``: log-log interpolation
-    between its two runs whose errors bracket it (runs ordered by N); NaN where no two
-    consecutive runs bracket it, since an extrapolated cost would be a guess."""
-    for (c0, e0), (c1, e1) in zip(zip(costs, errors), zip(costs[1:], errors[1:])):
-        if not (c0 > 0 and c1 > 0 and e0 > 0 and e1 > 0):
-            continue
+def cost_at_error(costs, errors, target: float) -> tuple[float, bool]:
+    """The cost at which a combination's error reaches ``target`` (runs ordered by N), and
+    whether it is only an upper bound: log-log interpolation between two consecutive runs
+    whose errors bracket it; where the coarsest run is already more accurate, that run's cost
+    bounds it from above; NaN where no run reaches it (an extrapolated cost would be a guess)."""
+    points = [(c, e) for c, e in zip(costs, errors) if c > 0 and e > 0 and math.isfinite(c) and math.isfinite(e)]
+    for (c0, e0), (c1, e1) in zip(points, points[1:]):
         if min(e0, e1) <= target <= max(e0, e1):
             if e0 == e1:
-                return float(min(c0, c1))
+                return float(min(c0, c1)), False
             w = math.log(target / e0) / math.log(e1 / e0)
-            return float(math.exp(math.log(c0) + w * math.log(c1 / c0)))
-    return math.nan
+            return float(math.exp(math.log(c0) + w * math.log(c1 / c0))), False
+    if points and points[0][1] <= target:
+        return float(points[0][0]), True
+    return math.nan, False
 
 
 def equal_error_table(table: pd.DataFrame, reference: str, error: str = "l1_h") -> pd.DataFrame:
     """Each combination's cost to reach the error of each run of the ``reference``
     combination, relative to that run's cost (per scene): < 1 is cheaper than the reference
-    at equal error. ``reference`` is a combination label, or a unique part of one."""
+    at equal error; ``<= x`` where the combination's coarsest run is already more accurate
+    (x bounds the ratio from above). ``reference`` is a combination label, or a unique part of one."""
     cost, _ = _cost_column(table)
     labels = sorted(table["combination"].unique())
     matches = [label for label in labels if label == reference] or [label for label in labels if reference in label]
@@ -86,8 +89,9 @@ def equal_error_table(table: pd.DataFrame, reference: str, error: str = "l1_h") 
             row = {"scene": scene, "reference_n": int(r["n"]), error: float(r[error]), "reference_cost": float(r[cost])}
             for label, group in runs[runs["combination"] != matches[0]].groupby("combination", sort=True):
                 group = group.sort_values("n")
-                at = cost_at_error(list(group[cost]), list(group[error]), float(r[error]))
-                row[label] = at / float(r[cost]) if r[cost] > 0 else math.nan
+                at, bound = cost_at_error(list(group[cost]), list(group[error]), float(r[error]))
+                ratio = at / float(r[cost]) if r[cost] > 0 else math.nan
+                row[label] = f"<= {ratio:.3g}" if bound else ratio
             rows.append(row)
     return pd.DataFrame(rows)
 
