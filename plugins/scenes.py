@@ -29,6 +29,12 @@ REF_STOKER = ("J. J. Stoker (1957), Water Waves, Interscience; O. Delestre et al
 REF_CONSERVATION = ("conservation check (no exact solution): the discrete mass and, without "
                     "topography or walls, momentum are conserved by any conservative scheme; "
                     "R. J. LeVeque (2002), Finite Volume Methods for Hyperbolic Problems, CUP")
+REF_SIMPLE_WAVE = ("R. J. LeVeque (2002), Finite Volume Methods for Hyperbolic Problems, CUP, section 13.8 "
+                   "(simple waves of the shallow-water equations); G. B. Whitham (1974), Linear and Nonlinear "
+                   "Waves, Wiley, section 13.2")
+
+#: The simple wave: depth h0 + amplitude sin(2 pi x / length), at rest where h = h0.
+SIMPLE_WAVE = dict(h0=1.0, amplitude=0.1, length=1.0, g=G)
 
 
 # -- building blocks (module level so that scenes pickle) ---------------------------------
@@ -58,6 +64,11 @@ def dam_break_initial(x, h_l, h_r, x0):
     """h = h_l left of x0, h_r right of it, still water."""
     x = np.asarray(x, dtype=float)
     return np.where(x < x0, h_l, h_r).astype(float), np.zeros_like(x)
+
+
+def simple_wave_start(x, **wave):
+    """The simple wave at t = 0: h = h_init(x), u = 2 (sqrt(g h) - sqrt(g h0)) (J- constant)."""
+    return exact.simple_wave(x, 0.0, **wave)
 
 
 def periodic_wave(x):
@@ -149,6 +160,14 @@ def build_scenes() -> list[Scene]:
             flat=True, tags=("conservation",),
         ),
         Scene(
+            # t_break = 0.3383 for these data: at t_end = t_break / 2 the wave has steepened but is smooth.
+            name="simple-wave", description="Smooth simple wave (J- constant) steepening on a flat periodic bottom, exact before it breaks",
+            domain=(0.0, SIMPLE_WAVE["length"]), topography=flat_bottom, initial=partial(simple_wave_start, **SIMPLE_WAVE),
+            left=Boundary("periodic"), right=Boundary("periodic"),
+            t_end=0.5 * exact.simple_wave_break_time(**SIMPLE_WAVE), g=G,
+            exact=partial(exact.simple_wave, **SIMPLE_WAVE), flat=True, tags=("smooth",),
+        ),
+        Scene(
             name="raised-periodic", description="Periodic wave over a flat bottom raised to Z = 0.5 (momentum conservation with X < 1)",
             domain=(0.0, 1.0), topography=raised_bottom, initial=periodic_wave,
             left=Boundary("periodic"), right=Boundary("periodic"), t_end=0.1, g=G,
@@ -173,7 +192,7 @@ REFERENCES = {
     "goutal-tf": REF_GOUTAL, "goutal-tfs": REF_GOUTAL, "goutal-sf": REF_GOUTAL,
     "lake-immersed": REF_LAKE, "lake-emerged": REF_LAKE, "lake-wavy": REF_LAKE,
     "raised-periodic": REF_CONSERVATION,
-    "dam-break": REF_STOKER,
+    "dam-break": REF_STOKER, "simple-wave": REF_SIMPLE_WAVE,
     "flat-periodic": REF_CONSERVATION, "flat-closed": REF_CONSERVATION, "closed-bump": REF_CONSERVATION,
 }
 

@@ -295,3 +295,76 @@ def thacker_planar(x, t, a, h0, amplitude, x_c, g):
     h = np.maximum(h0 * (1.0 - ((x - c) / a) ** 2), 0.0)
     u = amplitude * omega * math.sin(omega * t)
     return h, np.where(h > 0.0, h * u, 0.0)
+
+
+# -- a simple wave on a flat bottom (smooth until it breaks) ---------------------------------
+
+def simple_wave_initial(x, h0, amplitude, length):
+    """The simple wave's initial depth h_init(x) = h0 + amplitude sin(2 pi x / length) (periodic)."""
+    return h0 + amplitude * np.sin(2.0 * np.pi * np.asarray(x, dtype=float) / length)
+
+
+def simple_wave_speed(h, h0, g):
+    """The speed lambda(h) = u + sqrt(g h) = 3 sqrt(g h) - 2 sqrt(g h0) at which a depth h travels
+    in the simple wave with the Riemann invariant u - 2 sqrt(g h) = -2 sqrt(g h0) everywhere."""
+    return 3.0 * np.sqrt(g * h) - 2.0 * math.sqrt(g * h0)
+
+
+def simple_wave_break_time(h0, amplitude, length, g, samples=100001):
+    """The time t_break = -1 / min_xi d lambda(h_init(xi)) / d xi at which the simple wave's
+    characteristics first cross (a shock forms).
+
+    d lambda / d xi = (3/2) sqrt(g / h) h_init'(xi); its minimum is found on a fine grid of one
+    period and refined by a parabola through the smallest sample and its neighbours (the function
+    is smooth), accurate to ~1e-12 relative.
+    """
+    if not 0.0 < amplitude < h0:
+        raise ValueError(f"the simple wave needs 0 < amplitude < h0, got amplitude = {amplitude}, h0 = {h0}")
+    k = 2.0 * np.pi / length
+    xi = np.linspace(0.0, length, samples)
+    d = 1.5 * np.sqrt(g / simple_wave_initial(xi, h0, amplitude, length)) * amplitude * k * np.cos(k * xi)
+    j = int(np.argmin(d))
+    lo, mid, hi = d[(j - 1) % (samples - 1)], d[j], d[(j + 1) % (samples - 1)]
+    curvature = lo - 2.0 * mid + hi
+    d_min = mid - 0.125 * (hi - lo) ** 2 / curvature if curvature > 0.0 else mid
+    return -1.0 / d_min
+
+
+def simple_wave(x, t, h0, amplitude, length, g):
+    """Exact simple wave on a flat bottom, periodic of period ``length``, for t < t_break.
+
+    The Riemann invariant J- = u - 2 sqrt(g h) is -2 sqrt(g h0) everywhere, so
+    u = 2 (sqrt(g h) - sqrt(g h0)), and J+ carries each depth along a straight characteristic
+    at lambda(h) = u + sqrt(g h) = 3 sqrt(g h) - 2 sqrt(g h0):
+    h(x, t) = h_init(xi) with x = xi + lambda(h_init(xi)) t (LeVeque 2002, section 13.8;
+    Whitham 1974, section 13.2). The foot xi of the characteristic through (x, t) is the root
+    of F(xi) = xi + t lambda(h_init(xi)) - x, increasing for t < t_break
+    (F' = 1 + t lambda' >= 1 - t / t_break > 0): Newton's method, safeguarded by bisection on
+    the bracket [x - t lambda_max, x - t lambda_min], vectorised, iterated until the step is a
+    few ulps. Raises ValueError for t >= t_break (the wave has broken). Returns (h, q).
+    """
+    x = np.asarray(x, dtype=float)
+    t_break = simple_wave_break_time(h0, amplitude, length, g)
+    if not 0.0 <= t < t_break:
+        raise ValueError(f"the simple wave is smooth only for 0 <= t < t_break = {t_break:.6g}, got t = {t}")
+    k = 2.0 * np.pi / length
+    lam_lo = simple_wave_speed(h0 - amplitude, h0, g)
+    lam_hi = simple_wave_speed(h0 + amplitude, h0, g)
+    lo, hi = x - t * lam_hi, x - t * lam_lo    # F(lo) <= 0 <= F(hi)
+    xi = x - t * simple_wave_speed(h0, h0, g)
+    for _ in range(100):
+        h = simple_wave_initial(xi, h0, amplitude, length)
+        f = xi + t * simple_wave_speed(h, h0, g) - x
+        lo, hi = np.where(f <= 0.0, xi, lo), np.where(f >= 0.0, xi, hi)
+        slope = 1.0 + t * 1.5 * np.sqrt(g / h) * amplitude * k * np.cos(k * xi)
+        step = f / slope
+        new = xi - step
+        outside = ~((new > lo) & (new < hi))
+        new = np.where(outside, 0.5 * (lo + hi), new)
+        converged = np.abs(new - xi) <= 4.0 * np.finfo(float).eps * np.maximum(np.abs(xi), length)
+        xi = new
+        if np.all(converged | (f == 0.0)):
+            break
+    h = simple_wave_initial(xi, h0, amplitude, length)
+    u = 2.0 * (np.sqrt(g * h) - math.sqrt(g * h0))
+    return h, h * u
