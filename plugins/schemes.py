@@ -22,7 +22,7 @@ HYDROSTATIC_UPWIND = Scheme(
     summary="hydrostatic upwind finite volumes of Berthon & Foucher on cells",
     discretisation="cells",
     simulate=simulate_cells,
-    defaults={"flux": "hll", "pair_average": "upwind", "source": "berthon-foucher"},
+    defaults={"flux": "hll", "pair_average": "upwind", "source": "berthon-foucher", "reconstruction": "none"},
 )
 
 
@@ -31,7 +31,7 @@ HYDROSTATIC_RECONSTRUCTION = Scheme(
     summary="hydrostatic reconstruction of Audusse et al. on cells, on (h, hu) (any flux)",
     discretisation="cells",
     simulate=partial(simulate_cells, reconstruction=True),
-    defaults={"flux": "hll"},
+    defaults={"flux": "hll", "reconstruction": "none"},
 )
 
 

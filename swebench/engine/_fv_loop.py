@@ -5,6 +5,11 @@
 # are unbound and their branches are compiled out).
 # STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
 # step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
+# RECONSTRUCT (compile-time): MUSCL (spec, "Second order on cells") with the bound ``limited_slope``: the face
+# states are reconstructed from limited slopes, kept in R (4 x cells; empty without it):
+# R[0] the cell velocity, R[1..3] the slopes of (depth variable, velocity, level variable),
+# i.e. of (h, u, eta = h + Z) for the hydrostatic reconstruction, of (X, u, H) for the
+# hydrostatic upwind scheme.
 
 D_STEPS = 0
 D_TIME = 1
@@ -19,13 +24,114 @@ D_RESIDUAL = 11
 MAX_DT_HALVINGS = 30
 
 
+@njit(cache=True, inline="always")
+def muscl_variables(i, H, X, z, R):
+    """The reconstructed variables of cell i (spec, "Second order on cells"): (h, u, eta = h + Z) for the
+    hydrostatic reconstruction, (X, u, H) for the hydrostatic upwind scheme; both are constant
+    at the lake at rest except h and X, and the velocity is R[0, i]."""
+    if HYDROSTATIC_RECONSTRUCTION:
+        return H[i], R[0, i], H[i] + z[i]
+    return X[i], R[0, i], H[i]
+
+
 @njit(cache=True)
-def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF):
+def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
+    """The velocity and the limited slopes of the reconstructed variables of every cell
+    (spec, "Second order on cells"). Real cells take limited_slope(backward, forward difference); a ghost
+    takes its mirror's slopes across a periodic side, mirrored across a wall (the depth and
+    level slopes change sign, the velocity's does not), and none on the other sides."""
+    m = H.size
+    for i in range(m):
+        R[0, i] = Wq[i] / H[i] if H[i] > dry_tol else 0.0
+    for i in range(1, m - 1):
+        d_m, u_m, l_m = muscl_variables(i - 1, H, X, z, R)
+        d_i, u_i, l_i = muscl_variables(i, H, X, z, R)
+        d_p, u_p, l_p = muscl_variables(i + 1, H, X, z, R)
+        R[1, i] = limited_slope(d_i - d_m, d_p - d_i)
+        R[2, i] = limited_slope(u_i - u_m, u_p - u_i)
+        R[3, i] = limited_slope(l_i - l_m, l_p - l_i)
+    for k in range(ghost.size):
+        i = ghost[k]
+        j = mirror[k]
+        kind = kinds[side[k]]
+        if kind == PERIODIC:
+            sign_level = 1.0
+            sign_u = 1.0
+        elif kind == WALL:
+            sign_level = -1.0
+            sign_u = 1.0
+        else:
+            sign_level = 0.0
+            sign_u = 0.0
+        R[1, i] = sign_level * R[1, j]
+        R[2, i] = sign_u * R[2, j]
+        R[3, i] = sign_level * R[3, j]
+
+
+@njit(cache=True, inline="always")
+def muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF):
+    """Flux at face f from the reconstructed states of cells f and f + 1 (spec, "Second order on cells"),
+    and the face values the source needs, as face_fluxes does from the cell states."""
+    d_l, u_l, l_l = muscl_variables(f, H, X, z, R)
+    d_r, u_r, l_r = muscl_variables(f + 1, H, X, z, R)
+    d_l += 0.5 * R[1, f]
+    u_l += 0.5 * R[2, f]
+    l_l += 0.5 * R[3, f]
+    d_r -= 0.5 * R[1, f + 1]
+    u_r -= 0.5 * R[2, f + 1]
+    l_r -= 0.5 * R[3, f + 1]
+    if HYDROSTATIC_RECONSTRUCTION:
+        # Audusse et al. (2004) on the reconstructed states, Z_{f-+} = eta_{f-+} - h_{f-+}:
+        # h*_{f-+} = max(0, eta_{f-+} - max(Z_{f-}, Z_{f+})), equal wherever eta is.
+        z_star = max(l_l - d_l, l_r - d_r)
+        h_l = max(0.0, l_l - z_star)
+        h_r = max(0.0, l_r - z_star)
+        f_h, f_q = flux(h_l, h_l * u_l, h_r, h_r * u_r, g)
+        FH[f] = f_h
+        FQ[f] = f_q
+        XF[f] = h_l * h_l
+        HF[f] = h_r * h_r
+    else:
+        f_h, f_q = flux(l_l, l_l * u_l, l_r, l_r * u_r, g)
+        x_f, H_f = pair_average(f_h, d_l, l_l, d_r, l_r)
+        FH[f] = x_f * f_h
+        FQ[f] = x_f * f_q
+        XF[f] = x_f
+        HF[f] = H_f
+
+
+@njit(cache=True, inline="always")
+def muscl_source(i, h, z, H, X, XF, HF, R, g):
+    """The momentum source of cell i with reconstructed states (spec, "Second order on cells").
+
+    Hydrostatic reconstruction: the face pressures (g/2)(h*_{i+1/2-}^2 - h*_{i-1/2+}^2) plus
+    the centred term of Audusse et al., which with h = (h_{i-1/2+} + h_{i+1/2-})/2 and
+    Z = eta - h reduces to -g h_i (slope of eta): zero where the level is flat.
+    Hydrostatic upwind: the cell is two half cells, with the states of its left and right
+    faces, meeting at its centre where (X, H) are the cell's own; the source plugin on each
+    half keeps the lake at rest whenever it does at first order.
+    """
+    if HYDROSTATIC_RECONSTRUCTION:
+        return 0.5 * g * (XF[i] - HF[i - 1]) - g * h[i] * R[3, i]
+    x_m = X[i] - 0.5 * R[1, i]
+    H_m = H[i] - 0.5 * R[3, i]
+    x_p = X[i] + 0.5 * R[1, i]
+    H_p = H[i] + 0.5 * R[3, i]
+    return (source(XF[i - 1], HF[i - 1], X[i], H[i], x_m, H_m, h[i], z[i - 1], z[i], g)
+            + source(X[i], H[i], XF[i], HF[i], x_p, H_p, h[i], z[i], z[i + 1], g))
+
+
+@njit(cache=True)
+def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R):
     """Fluxes at every face, and the face values the source needs: upwind (X, H) for the
     hydrostatic upwind scheme, the squared reconstructed depths (h_{f-}^2, h_{f+}^2) for the
     hydrostatic reconstruction. Returns the largest wave speed."""
     amax = 0.0
     for f in range(FH.size):
+        if RECONSTRUCT:
+            muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF)
+            amax = max(amax, C[f], C[f + 1])
+            continue
         if HYDROSTATIC_RECONSTRUCTION:
             # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004).
             z_star = max(z[f], z[f + 1])
@@ -50,16 +156,18 @@ def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF):
 
 
 @njit(cache=True, inline="always")
-def state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF):
+def state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF, R):
     """Ghosts, primitive variables and face fluxes of the state (h, q); returns the largest
     wave speed."""
     apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
     primitives(h, q, z, H, X, Wq, C, g, dry_tol)
-    return face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF)
+    if RECONSTRUCT:
+        limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R)
+    return face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R)
 
 
 @njit(cache=True, inline="always")
-def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta):
+def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta, R):
     """(h_new, q_new) = an Euler step with lam = dt/dx from (h, q) with the face fluxes at
     hand; with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
     (1 - beta) U^n + beta (Euler step) before the depth is checked.
@@ -71,7 +179,9 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
     not_finite = False
     clamped = 0
     for i in range(1, n + 1):
-        if HYDROSTATIC_RECONSTRUCTION:
+        if RECONSTRUCT:
+            s = muscl_source(i, h, z, H, X, XF, HF, R, g)
+        elif HYDROSTATIC_RECONSTRUCTION:
             # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
             s = 0.5 * g * (XF[i] - HF[i - 1])
         else:
@@ -102,7 +212,7 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
 
 @njit(cache=True)
 def runge_kutta_step(dt, dx, retry, h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, depth_tol,
-                     H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n):
+                     H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, R):
     """The STAGES stages of one step of length dt from U^n = (h, q), a copy of which is in
     (h_n, q_n). The first stage's face fluxes are at hand unless ``retry`` (a retry with a
     halved dt). Ghosts are set before, and the depth checked after, every stage; U^{n+1} is
@@ -119,9 +229,9 @@ def runge_kutta_step(dt, dx, retry, h, q, z, ghost, mirror, side, kinds, values,
     not_finite = False
     for stage in range(STAGES):
         if stage > 0 or retry:
-            state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF)
+            state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF, R)
         bad, not_finite, c = cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
-                                       h_new, q_new, h_n, q_n, BETA[stage])
+                                       h_new, q_new, h_n, q_n, BETA[stage], R)
         clamped += c
         if bad >= 0:
             break
@@ -141,9 +251,10 @@ def runge_kutta_step(dt, dx, retry, h, q, z, ghost, mirror, side, kinds, values,
 @njit(cache=True)
 def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
            g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol, max_dt_halvings,
-           H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, diag):
+           H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, R, diag):
     """Steps of the finite-volume scheme with the compiled-in integrator until t_end (or
-    failure, or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler)."""
+    failure, or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler);
+    R the reconstruction's velocities and slopes (empty without RECONSTRUCT)."""
     n = h.size - 2
     # Resumes where the last call stopped: the driver calls again until the status changes.
     t = diag[D_TIME]
@@ -167,7 +278,9 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
         # The time step is chosen once, from the state at the start of the step.
         apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
         primitives(h, q, z, H, X, Wq, C, g, dry_tol)
-        amax = face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF)  # state_fluxes, written out
+        if RECONSTRUCT:
+            limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R)
+        amax = face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R)  # state_fluxes, written out
         dt = cfl * dx / amax if amax > 0.0 else t_end - t
         if t + dt > t_end:
             dt = t_end - t
@@ -180,7 +293,9 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                 not_finite = False
                 clamped = 0
                 for i in range(1, n + 1):
-                    if HYDROSTATIC_RECONSTRUCTION:
+                    if RECONSTRUCT:
+                        s = muscl_source(i, h, z, H, X, XF, HF, R, g)
+                    elif HYDROSTATIC_RECONSTRUCTION:
                         # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
                         s = 0.5 * g * (XF[i] - HF[i - 1])
                     else:
@@ -205,7 +320,7 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
             else:
                 bad, not_finite, clamped, boundary_mass = runge_kutta_step(
                     dt, dx, halving > 0, h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, depth_tol,
-                    H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n)
+                    H, X, Wq, C, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, R)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:

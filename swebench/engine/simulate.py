@@ -175,6 +175,10 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
         flags = _flags(scene, source_entry)
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
+    slope, slope_flags = reconstruction_plugins(config, registry)
+    _refuse_one_stage_muscl(config, registry, slope_flags["RECONSTRUCT"])
+    plugins.update(slope)
+    flags.update(slope_flags)
     a, b = scene.domain.interval
     n = config.n
     xr, dx = cell_centres((a, b), n)
@@ -195,6 +199,7 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
     module = codegen.build(("_common.py", "_fv_loop.py"), plugins, flags, compiled=config.compiled)
     scratch = [np.zeros(n + 2) for _ in range(4)] + [np.zeros(n + 1) for _ in range(4)] + [np.zeros(n + 2), np.zeros(n + 2)]
     scratch += _stage_arrays(config, registry, n + 2)
+    scratch.append(np.zeros((4, n + 2 if slope_flags["RECONSTRUCT"] else 0)))  # R: velocities and slopes
     diag = np.zeros(N_DIAG)
     head = [h, q, z, dx, np.array([0, n + 1], dtype=np.int64), mirror, np.array([0, 1], dtype=np.int64), kinds,
             values, np.array([1, n], dtype=np.int64), scene.g, config.cfl]
@@ -208,6 +213,17 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False)
     fields = Fields(xr.copy(), h[1:-1].copy(), q[1:-1].copy(), z0.copy(), np.full(n, dx))
     cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, (n + 1) / n, args, cpu_loop)
     return _result(config, scene, fields, diag, cost, 1, h0, np.full(n, dx))
+
+
+def _refuse_one_stage_muscl(config, registry, second_order: bool) -> None:
+    """A reconstruction needs an integrator of order 2 or more: with the Euler step the scheme
+    is first order in time, and is unstable on smooth flows (docs/numerics.md, "Second order
+    on cells")."""
+    integrator = registry.get("integrator", config.integrator)
+    if second_order and integrator.properties["order"] < 2:
+        raise ConfigError(f"run: reconstruction = {config.reconstruction!r} is second order in space, but integrator = "
+                          f"{config.integrator!r} is of order {integrator.properties['order']}; set integrator = "
+                          "\"ssp-rk2\" (or \"ssp-rk3\"), or reconstruction = \"none\"")
 
 
 def neighbour_layout(nb) -> dict:
