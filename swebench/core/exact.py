@@ -341,12 +341,12 @@ def simple_wave(x, t, h0, amplitude, length, g):
     of F(xi) = xi + t lambda(h_init(xi)) - x, increasing for t < t_break
     (F' = 1 + t lambda' >= 1 - t / t_break > 0): Newton's method, safeguarded by bisection on
     the bracket [x - t lambda_max, x - t lambda_min], vectorised, iterated until the step is a
-    few ulps. Raises ValueError for t >= t_break (the wave has broken). Returns (h, q).
+    few ulps. From t_break on the wave has broken and this is no longer the solution: (h, q)
+    are then NaN (a run beyond t_break has no exact errors, rather than wrong ones). Returns (h, q).
     """
     x = np.asarray(x, dtype=float)
-    t_break = simple_wave_break_time(h0, amplitude, length, g)
-    if not 0.0 <= t < t_break:
-        raise ValueError(f"the simple wave is smooth only for 0 <= t < t_break = {t_break:.6g}, got t = {t}")
+    if not t < simple_wave_break_time(h0, amplitude, length, g):
+        return np.full_like(x, np.nan), np.full_like(x, np.nan)
     k = 2.0 * np.pi / length
     lam_lo = simple_wave_speed(h0 - amplitude, h0, g)
     lam_hi = simple_wave_speed(h0 + amplitude, h0, g)
