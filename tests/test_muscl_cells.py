@@ -205,3 +205,41 @@ def test_muscl_with_the_euler_step_is_unstable(registry, monkeypatch):
     assert tv[800] > 10 * exact_tv and tv[800] > 5 * tv[200]
     rk2 = muscl(registry, "simple-wave", HR, 800)
     assert np.sum(np.abs(np.diff(rk2.fields.h))) <= 1.01 * exact_tv
+
+
+def smooth_bump(x):
+    """A bump with no kink (the Goutal-Maurel bump's Z' jumps at x = 8 and 12)."""
+    return 0.2 * np.exp(-0.5 * (np.asarray(x, dtype=float) - 10.0) ** 2)
+
+
+def subcritical_over_smooth_bump(x, t=0.0, q=4.42, h_out=2.0):
+    head = q * q / (2 * G * h_out * h_out) + h_out
+    h = exact.bernoulli_depth(smooth_bump(x), q, head, G, "subcritical")
+    return h, np.full_like(h, q)
+
+
+def one_step_residual(registry, scheme, reconstruction, n):
+    """L1 norm of (U^1 - U^0) / dt after one step from the exact steady flow over the smooth
+    bump: the scheme's truncation error on a flow over topography."""
+    from dataclasses import replace
+
+    from swebench.core.config import RunConfig
+
+    scene = replace(registry.get("scene", "goutal-sf").obj, topography=smooth_bump,
+                    initial=subcritical_over_smooth_bump, exact=subcritical_over_smooth_bump)
+    config = RunConfig(scene="goutal-sf", scheme=scheme, n=n, reconstruction=reconstruction,
+                       integrator="ssp-rk2", steps=1).resolve(registry)
+    result = registry.get("scheme", scheme).obj.simulate(config, scene, registry)
+    h0, q0 = subcritical_over_smooth_bump(result.fields.x)
+    change = np.abs(result.fields.h - h0) + np.abs(result.fields.q - q0)
+    return float(np.sum(result.fields.volume * change)) / result.diagnostics["dt_max"]
+
+
+@pytest.mark.parametrize("scheme", [HR, HU])
+def test_muscl_source_is_second_order_consistent_over_topography(registry, scheme):
+    # The residual of the exact steady flow falls by 4 when N doubles (by 2 at first order);
+    # without the centred source term of Audusse et al. (or with the first-order source of
+    # Berthon & Foucher on reconstructed faces) it would not fall at all.
+    residuals = [one_step_residual(registry, scheme, "mc", n) for n in (100, 200, 400)]
+    orders = np.log2(np.array(residuals[:-1]) / np.array(residuals[1:]))
+    assert orders.min() >= 1.8, (residuals, orders)

@@ -5,11 +5,11 @@
 # are unbound and their branches are compiled out).
 # STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
 # step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
-# RECONSTRUCT (compile-time): MUSCL (spec, "Second order on cells") with the bound ``limited_slope``: the face
-# states are reconstructed from limited slopes, kept in R (4 x cells; empty without it):
-# R[0] the cell velocity, R[1..3] the slopes of (depth variable, velocity, level variable),
+# RECONSTRUCT (compile-time): MUSCL (spec, "Second order on cells") with the bound
+# ``limited_slope``: the face states come from limited slopes, kept in R (4 x cells; empty
+# without it): R[0] the cell velocity, R[1..3] the slopes of (depth variable, velocity, level),
 # i.e. of (h, u, eta = h + Z) for the hydrostatic reconstruction, of (X, u, H) for the
-# hydrostatic upwind scheme.
+# hydrostatic upwind scheme; the sources take the reconstructed face values.
 
 D_STEPS = 0
 D_TIME = 1
@@ -26,9 +26,9 @@ MAX_DT_HALVINGS = 30
 
 @njit(cache=True, inline="always")
 def muscl_variables(i, H, X, z, R):
-    """The reconstructed variables of cell i (spec, "Second order on cells"): (h, u, eta = h + Z) for the
-    hydrostatic reconstruction, (X, u, H) for the hydrostatic upwind scheme; both are constant
-    at the lake at rest except h and X, and the velocity is R[0, i]."""
+    """The reconstructed variables of cell i (spec, "Second order on cells"): (h, u, eta = h + Z)
+    for the hydrostatic reconstruction, (X, u, H) for the hydrostatic upwind scheme, the
+    velocity being R[0, i]. At the lake at rest u and the level (eta, H) are constant."""
     if HYDROSTATIC_RECONSTRUCTION:
         return H[i], R[0, i], H[i] + z[i]
     return X[i], R[0, i], H[i]
@@ -36,10 +36,10 @@ def muscl_variables(i, H, X, z, R):
 
 @njit(cache=True)
 def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
-    """The velocity and the limited slopes of the reconstructed variables of every cell
-    (spec, "Second order on cells"). Real cells take limited_slope(backward, forward difference); a ghost
-    takes its mirror's slopes across a periodic side, mirrored across a wall (the depth and
-    level slopes change sign, the velocity's does not), and none on the other sides."""
+    """The velocity and the limited slopes of the reconstructed variables of every cell (spec,
+    "Second order on cells"). Real cells take limited_slope(backward, forward difference); a
+    ghost takes its mirror's slopes across a periodic side, mirrored across a wall (the depth
+    and level slopes change sign, the velocity's does not), and none on the other sides."""
     m = H.size
     for i in range(m):
         R[0, i] = Wq[i] / H[i] if H[i] > dry_tol else 0.0
@@ -70,8 +70,8 @@ def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
 
 @njit(cache=True, inline="always")
 def muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF):
-    """Flux at face f from the reconstructed states of cells f and f + 1 (spec, "Second order on cells"),
-    and the face values the source needs, as face_fluxes does from the cell states."""
+    """Flux at face f from the reconstructed states of cells f and f + 1 (spec, "Second order
+    on cells"), and the face values the source needs, as face_fluxes does from cell states."""
     d_l, u_l, l_l = muscl_variables(f, H, X, z, R)
     d_r, u_r, l_r = muscl_variables(f + 1, H, X, z, R)
     d_l += 0.5 * R[1, f]
@@ -98,27 +98,6 @@ def muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF):
         FQ[f] = x_f * f_q
         XF[f] = x_f
         HF[f] = H_f
-
-
-@njit(cache=True, inline="always")
-def muscl_source(i, h, z, H, X, XF, HF, R, g):
-    """The momentum source of cell i with reconstructed states (spec, "Second order on cells").
-
-    Hydrostatic reconstruction: the face pressures (g/2)(h*_{i+1/2-}^2 - h*_{i-1/2+}^2) plus
-    the centred term of Audusse et al., which with h = (h_{i-1/2+} + h_{i+1/2-})/2 and
-    Z = eta - h reduces to -g h_i (slope of eta): zero where the level is flat.
-    Hydrostatic upwind: the cell is two half cells, with the states of its left and right
-    faces, meeting at its centre where (X, H) are the cell's own; the source plugin on each
-    half keeps the lake at rest whenever it does at first order.
-    """
-    if HYDROSTATIC_RECONSTRUCTION:
-        return 0.5 * g * (XF[i] - HF[i - 1]) - g * h[i] * R[3, i]
-    x_m = X[i] - 0.5 * R[1, i]
-    H_m = H[i] - 0.5 * R[3, i]
-    x_p = X[i] + 0.5 * R[1, i]
-    H_p = H[i] + 0.5 * R[3, i]
-    return (source(XF[i - 1], HF[i - 1], X[i], H[i], x_m, H_m, h[i], z[i - 1], z[i], g)
-            + source(X[i], H[i], XF[i], HF[i], x_p, H_p, h[i], z[i], z[i + 1], g))
 
 
 @njit(cache=True)
@@ -179,13 +158,13 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
     not_finite = False
     clamped = 0
     for i in range(1, n + 1):
-        if RECONSTRUCT:
-            s = muscl_source(i, h, z, H, X, XF, HF, R, g)
-        elif HYDROSTATIC_RECONSTRUCTION:
+        if HYDROSTATIC_RECONSTRUCTION:
             # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
             s = 0.5 * g * (XF[i] - HF[i - 1])
         else:
             s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
+        if RECONSTRUCT and HYDROSTATIC_RECONSTRUCTION:
+            s -= g * h[i] * R[3, i]  # Audusse et al.'s centred term (spec, "Second order on cells")
         hn = h[i] - lam * (FH[i] - FH[i - 1])
         qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
         if STAGES > 1 and beta != 1.0:
@@ -293,13 +272,13 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                 not_finite = False
                 clamped = 0
                 for i in range(1, n + 1):
-                    if RECONSTRUCT:
-                        s = muscl_source(i, h, z, H, X, XF, HF, R, g)
-                    elif HYDROSTATIC_RECONSTRUCTION:
+                    if HYDROSTATIC_RECONSTRUCTION:
                         # (g/2)(h_{i+1/2-}^2 - h_{i-1/2+}^2): the pressure of the reconstructed states.
                         s = 0.5 * g * (XF[i] - HF[i - 1])
                     else:
                         s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
+                    if RECONSTRUCT and HYDROSTATIC_RECONSTRUCTION:
+                        s -= g * h[i] * R[3, i]  # Audusse et al.'s centred term (spec, "Second order on cells")
                     hn = h[i] - lam * (FH[i] - FH[i - 1])
                     qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
                     if not (math.isfinite(hn) and math.isfinite(qn)):
