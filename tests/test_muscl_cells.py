@@ -243,3 +243,38 @@ def test_muscl_source_is_second_order_consistent_over_topography(registry, schem
     residuals = [one_step_residual(registry, scheme, "mc", n) for n in (100, 200, 400)]
     orders = np.log2(np.array(residuals[:-1]) / np.array(residuals[1:]))
     assert orders.min() >= 1.8, (residuals, orders)
+
+
+CENTRED_SLOPE = '''
+import swebench
+
+
+def centred(a, b):
+    """The unlimited centred slope (a + b) / 2 (Fromm): not TVD, for this experiment only."""
+    return 0.5 * (a + b)
+
+
+@swebench.hookimpl
+def swebench_register(registry):
+    registry.add_reconstruction("centred-unlimited", centred, order=2, tvd=False,
+                                reference="Fromm (1968) J. Comput. Phys. 3(2) 176-189")
+'''
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", [HR, HU])
+def test_goutal_sf_misses_order_2_by_limiter_clipping(tmp_path, scheme):
+    # With mc the runs never settle on the bump (the slopes are clipped at the crest, an
+    # extremum of h, u and the level, and at the bump's kinks x = 8, 12): max |dU|/dt stays
+    # ~1e-2 at t = 600 s. The unlimited centred slope settles and is second order.
+    from swebench.core.registry import load_registry
+
+    plugin = tmp_path / "centred_slope.py"
+    plugin.write_text(CENTRED_SLOPE)
+    registry = load_registry([str(plugin)])
+    limited = muscl(registry, "goutal-sf", scheme, 400, "mc")
+    assert limited.metrics["residual"] > 1e-4
+    centred = [muscl(registry, "goutal-sf", scheme, n, "centred-unlimited") for n in (200, 400, 800)]
+    assert max(r.metrics["residual"] for r in centred) < 1e-10
+    errors = [r.metrics["l1_h"] for r in centred]
+    assert min(np.log2(errors[0] / errors[1]), np.log2(errors[1] / errors[2])) >= 1.9
