@@ -108,8 +108,9 @@ def total_mass(result):
     return float(np.sum(result.fields.volume * result.fields.h))
 
 
-# Three compiled combinations in the default suite (the hydrostatic reconstruction with and
-# without dry states, hydrostatic upwind with them); every limiter and the fourth is slow.
+# Three compiled combinations in the default suite (mc with ssp-rk2: the hydrostatic
+# reconstruction with and without dry states, hydrostatic upwind with them); the other
+# limiters and hydrostatic upwind without dry states are in the slow tests.
 @pytest.mark.parametrize("scheme, scene", [(HR, "lake-immersed"), (HR, "lake-wavy"), (HR, "lake-emerged"),
                                            (HU, "lake-emerged")])
 def test_muscl_keeps_the_lake_at_rest(registry, scheme, scene):
@@ -225,7 +226,8 @@ def one_step_residual(registry, scheme, reconstruction, n):
 
     from swebench.core.config import RunConfig
 
-    scene = replace(registry.get("scene", "goutal-sf").obj, topography=smooth_bump,
+    # dry = True: the loop compiled for the dry lakes (a wet flow never takes its dry branch).
+    scene = replace(registry.get("scene", "goutal-sf").obj, topography=smooth_bump, dry=True,
                     initial=subcritical_over_smooth_bump, exact=subcritical_over_smooth_bump)
     config = RunConfig(scene="goutal-sf", scheme=scheme, n=n, reconstruction=reconstruction,
                        integrator="ssp-rk2", steps=1).resolve(registry)
