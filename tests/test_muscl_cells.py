@@ -280,3 +280,22 @@ def test_goutal_sf_misses_order_2_by_limiter_clipping(tmp_path, scheme):
     assert max(r.metrics["residual"] for r in centred) < 1e-10
     errors = [r.metrics["l1_h"] for r in centred]
     assert min(np.log2(errors[0] / errors[1]), np.log2(errors[1] / errors[2])) >= 1.9
+
+
+def test_the_second_order_study_resolves_and_its_table_tells_the_reconstructions_apart(registry):
+    import pandas as pd
+    from pathlib import Path
+
+    from swebench.analysis import convergence as cv
+    from swebench.runner.study import load_study
+
+    study = load_study(Path(__file__).resolve().parents[1] / "studies" / "second_order.toml")
+    for config in study.runs:
+        config.resolve(registry)
+    assert {c.reconstruction for c in study.runs} == {"none", "minmod", "vanleer", "mc"}
+    assert {c.integrator for c in study.runs} == {"ssp-rk2"} and {c.scene for c in study.runs} == {"simple-wave", "goutal-sf"}
+    rows = [{"scene": "simple-wave", "scheme": HR, "n": n, "flux": "hll", "status": "ok", "label": None,
+             "reconstruction": rec, "integrator": "ssp-rk2", **{f"{norm}_{v}": 1.0 / n for norm in cv.NORMS for v in "hq"}}
+            for rec in ("none", "mc") for n in (200, 400)]
+    combinations = set(cv.convergence_table(pd.DataFrame(rows))["combination"])
+    assert len(combinations) == 2 and any("mc" in c for c in combinations), combinations
