@@ -8,8 +8,8 @@
 # RECONSTRUCT (compile-time): MUSCL (spec, "Second order on cells") with the bound
 # ``limited_slope``: the face states come from limited slopes, kept in R (4 x cells; empty
 # without it): R[0] the cell velocity, R[1..3] the slopes of (depth variable, velocity, level),
-# i.e. of (h, u, eta = h + Z) for the hydrostatic reconstruction, of (X, u, H) for the
-# hydrostatic upwind scheme; the sources take the reconstructed face values.
+# i.e. of (h, u, eta = h + Z) for the hydrostatic reconstruction, of (h, u, H) for the
+# hydrostatic upwind scheme (X = h / H at the faces); the sources take the face values.
 
 D_STEPS = 0
 D_TIME = 1
@@ -27,11 +27,12 @@ MAX_DT_HALVINGS = 30
 @njit(cache=True, inline="always")
 def muscl_variables(i, H, X, z, R):
     """The reconstructed variables of cell i (spec, "Second order on cells"): (h, u, eta = h + Z)
-    for the hydrostatic reconstruction, (X, u, H) for the hydrostatic upwind scheme, the
-    velocity being R[0, i]. At the lake at rest u and the level (eta, H) are constant."""
+    for the hydrostatic reconstruction, (h = X H, u, H) for the hydrostatic upwind scheme, the
+    velocity being R[0, i]. At the lake at rest u and the level (eta, H) are constant; the
+    depth is reconstructed itself so that a cell's two face depths average to h_i (positivity)."""
     if HYDROSTATIC_RECONSTRUCTION:
         return H[i], R[0, i], H[i] + z[i]
-    return X[i], R[0, i], H[i]
+    return X[i] * H[i], R[0, i], H[i]
 
 
 @njit(cache=True)
@@ -50,6 +51,12 @@ def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
         R[1, i] = limited_slope(d_i - d_m, d_p - d_i)
         R[2, i] = limited_slope(u_i - u_m, u_p - u_i)
         R[3, i] = limited_slope(l_i - l_m, l_p - l_i)
+        if DRY and min(H[i - 1] * X[i - 1], H[i] * X[i], H[i + 1] * X[i + 1]) <= dry_tol:
+            # At a shoreline the cells keep their own states (first order): a dry cell's level
+            # is its topography, which a slope would carry into the wet neighbour's face.
+            R[1, i] = 0.0
+            R[2, i] = 0.0
+            R[3, i] = 0.0
     for k in range(ghost.size):
         i = ghost[k]
         j = mirror[k]
@@ -92,8 +99,11 @@ def muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF):
         XF[f] = h_l * h_l
         HF[f] = h_r * h_r
     else:
+        # X = h / H as in primitives (1 where H = 0); 1 exactly on (h, hu), where h is H.
+        x_l = d_l / l_l if l_l > 0.0 else 1.0
+        x_r = d_r / l_r if l_r > 0.0 else 1.0
         f_h, f_q = flux(l_l, l_l * u_l, l_r, l_r * u_r, g)
-        x_f, H_f = pair_average(f_h, d_l, l_l, d_r, l_r)
+        x_f, H_f = pair_average(f_h, x_l, l_l, x_r, l_r)
         FH[f] = x_f * f_h
         FQ[f] = x_f * f_q
         XF[f] = x_f
