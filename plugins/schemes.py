@@ -32,7 +32,7 @@ HYDROSTATIC_UPWIND = Scheme(
     summary="hydrostatic upwind finite volumes of Berthon & Foucher on cells",
     discretisation="cells",
     simulate=simulate_finite_volumes,
-    defaults={"flux": "hll", "pair_average": "upwind", "source": "berthon-foucher"},
+    defaults={"flux": "hll", "pair_average": "upwind", "source": "berthon-foucher", "reconstruction": "none"},
 )
 
 
@@ -41,7 +41,7 @@ HYDROSTATIC_RECONSTRUCTION = Scheme(
     summary="hydrostatic reconstruction of Audusse et al. on cells, on (h, hu) (any flux)",
     discretisation="cells",
     simulate=partial(simulate_finite_volumes, reconstruction=True),
-    defaults={"flux": "hll"},
+    defaults={"flux": "hll", "reconstruction": "none"},
 )
 
 # The fluctuation (f-wave) schemes on particles: the pair term is the f-wave solver, so they

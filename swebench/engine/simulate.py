@@ -202,6 +202,11 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
     flags["FWAVE"] = fwave is not None
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
+    if fwave is None:  # the f-wave schemes' reconstruction is their wave correction (above)
+        slope, slope_flags = reconstruction_plugins(config, registry)
+        _refuse_one_stage_muscl(config, registry, slope_flags["RECONSTRUCT"])
+        plugins.update(slope)
+        flags.update(slope_flags)
     a, b = scene.domain.interval
     n = config.n
     xr, dx = cell_centres((a, b), n)
@@ -221,10 +226,12 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
 
     module = codegen.build(templates, plugins, flags, compiled=config.compiled)
     scratch = [np.zeros(n + 2) for _ in range(4)] + [np.zeros(n + 1) for _ in range(4)] + [np.zeros(n + 2), np.zeros(n + 2)]
-    if flags.get("FWAVE") and flags.get("RECONSTRUCT"):
+    if flags["FWAVE"] and flags["RECONSTRUCT"]:
         scratch += [np.zeros(n + 2), np.zeros(n + 2)]  # the second f-wave speeds' arrays (one Euler stage)
     else:
         scratch += _stage_arrays(config, registry, n + 2)
+    muscl = flags["RECONSTRUCT"] and not flags["FWAVE"]
+    scratch.append(np.zeros((4, n + 2 if muscl else 0)))  # R: MUSCL's velocities and slopes
     diag = np.zeros(N_DIAG)
     head = [h, q, z, dx, np.array([0, n + 1], dtype=np.int64), mirror, np.array([0, 1], dtype=np.int64), kinds,
             values, np.array([1, n], dtype=np.int64), scene.g, config.cfl]
@@ -256,6 +263,17 @@ def _fwave_plugins(config, registry, psi: str) -> tuple[dict, dict]:
                           "allowed with it (use integrator = \"euler\", or reconstruction = \"none\" with any integrator)")
     flags["PSI_BERNOULLI"] = psi == "bernoulli"
     return plugins, flags
+
+
+def _refuse_one_stage_muscl(config, registry, second_order: bool) -> None:
+    """A reconstruction needs an integrator of order 2 or more: with the Euler step the scheme
+    is first order in time, and is unstable on smooth flows (docs/numerics.md, "Second order
+    on cells")."""
+    integrator = registry.get("integrator", config.integrator)
+    if second_order and integrator.properties["order"] < 2:
+        raise ConfigError(f"run: reconstruction = {config.reconstruction!r} is second order in space, but integrator = "
+                          f"{config.integrator!r} is of order {integrator.properties['order']}; set integrator = "
+                          "\"ssp-rk2\" (or \"ssp-rk3\"), or reconstruction = \"none\"")
 
 
 def neighbour_layout(nb) -> dict:
