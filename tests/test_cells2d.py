@@ -476,3 +476,12 @@ def test_the_scene_battery_finds_a_wrong_2d_exact_solution_on_its_lines():
 def _tilted_lake(x, y, t, lake):
     h, hu, hv = lake.exact(x, y, t)
     return h + 0.01 * y, hu, hv  # the free surface rises along y: not at rest
+
+
+def test_second_order_is_refused_in_2d_in_one_message(registry):
+    from swebench.core.errors import ConfigError
+
+    config = RunConfig(scene="lake-immersed-2d", scheme="hydrostatic-upwind", n=8, steps=1, reconstruction="mc",
+                       integrator="ssp-rk2")
+    with pytest.raises(ConfigError, match="implemented on 1D cells only"):
+        run(config, registry)

@@ -10,7 +10,7 @@
 # faces that took the dry fallback, so the update below is U_i -= lam (A+delta_{i-1/2} +
 # A-delta_{i+1/2}); with RECONSTRUCT, LeVeque's second-order correction is added to the fluxes
 # once dt is known (Euler only).
-# RECONSTRUCT (compile-time): MUSCL (spec, "Second order on cells") with the bound
+# RECONSTRUCT (compile-time): MUSCL (docs/numerics.md, "Second order on cells") with the bound
 # ``limited_slope``: the face states come from limited slopes, kept in R (4 x cells; empty
 # without it): R[0] the cell velocity, R[1..3] the slopes of (depth variable, velocity, level),
 # i.e. of (h, u, eta = h + Z) for the hydrostatic reconstruction, of (h, u, H) for the
@@ -32,7 +32,7 @@ MAX_DT_HALVINGS = 30
 
 @njit(cache=True, inline="always")
 def muscl_variables(i, H, X, z, R):
-    """The reconstructed variables of cell i (spec, "Second order on cells"): (h, u, eta = h + Z)
+    """The reconstructed variables of cell i (docs/numerics.md, "Second order on cells"): (h, u, eta = h + Z)
     for the hydrostatic reconstruction, (h = X H, u, H) for the hydrostatic upwind scheme, the
     velocity being R[0, i]. At the lake at rest u and the level (eta, H) are constant; the
     depth is reconstructed itself so that a cell's two face depths average to h_i (positivity)."""
@@ -43,7 +43,7 @@ def muscl_variables(i, H, X, z, R):
 
 @njit(cache=True)
 def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
-    """The velocity and the limited slopes of the reconstructed variables of every cell (spec,
+    """The velocity and the limited slopes of the reconstructed variables of every cell (docs/numerics.md,
     "Second order on cells"). Real cells take limited_slope(backward, forward difference); a
     ghost takes its mirror's slopes across a periodic side, mirrored across a wall (the depth
     and level slopes change sign, the velocity's does not), and none on the other sides."""
@@ -83,7 +83,7 @@ def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
 
 @njit(cache=True, inline="always")
 def muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF):
-    """Flux at face f from the reconstructed states of cells f and f + 1 (spec, "Second order
+    """Flux at face f from the reconstructed states of cells f and f + 1 (docs/numerics.md, "Second order
     on cells"), and the face values the source needs, as face_fluxes does from cell states."""
     d_l, u_l, l_l = muscl_variables(f, H, X, z, R)
     d_r, u_r, l_r = muscl_variables(f + 1, H, X, z, R)
@@ -184,7 +184,7 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
         else:
             s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
         if RECONSTRUCT and HYDROSTATIC_RECONSTRUCTION:
-            s -= g * h[i] * R[3, i]  # Audusse et al.'s centred term (spec, "Second order on cells")
+            s -= g * h[i] * R[3, i]  # Audusse et al.'s centred term (docs/numerics.md, "Second order on cells")
         hn = h[i] - lam * (FH[i] - FH[i - 1])
         qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
         if STAGES > 1 and beta != 1.0:
@@ -305,7 +305,7 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                     else:
                         s = source(XF[i - 1], HF[i - 1], XF[i], HF[i], X[i], H[i], h[i], z[i - 1], z[i + 1], g)
                     if RECONSTRUCT and HYDROSTATIC_RECONSTRUCTION:
-                        s -= g * h[i] * R[3, i]  # Audusse et al.'s centred term (spec, "Second order on cells")
+                        s -= g * h[i] * R[3, i]  # Audusse et al.'s centred term (docs/numerics.md, "Second order on cells")
                     hn = h[i] - lam * (FH[i] - FH[i - 1])
                     qn = q[i] - lam * (FQ[i] - FQ[i - 1]) + lam * s
                     if not (math.isfinite(hn) and math.isfinite(qn)):

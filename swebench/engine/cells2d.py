@@ -29,6 +29,9 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     layer per edge, hydrostatic upwind or (``reconstruction``) hydrostatic reconstruction."""
     if scene.dimension != 2:
         raise ConfigError(f"simulate_cells_2d: scene {scene.name!r} is {scene.dimension}D, not 2D")
+    if (config.reconstruction or "none") != "none":
+        raise ConfigError(f"reconstruction = {config.reconstruction!r}: second order (MUSCL) is implemented on 1D "
+                          f"cells only; scene {scene.name!r} is 2D: use reconstruction = \"none\"")
     t0 = time.perf_counter()
     if reconstruction:
         plugins = {"flux": registry.get("flux", config.flux).obj}
