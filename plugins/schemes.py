@@ -14,7 +14,8 @@ SPH_WB = Scheme(
     simulate=simulate_particles,
     defaults={"flux": "hll", "kernel": "cubic-spline", "h_ratio": 1.0, "pair_average": "upwind",
               "xbar_average": "well-balancing", "source": "conservative-sph", "layout": "uniform", "jitter": 0.0,
-              "renormalise": False, "operator": "sph"},
+              "renormalise": False, "operator": "sph",
+              "reconstruction": "none"},
 )
 
 HYDROSTATIC_UPWIND = Scheme(

@@ -3,6 +3,8 @@
 # wr[p] = w_L W'_RL (weight into R), with W'_ij = dW(x_i - x_j)/dx_i.
 # STAGES, BETA (compile-time): the integrator's stages and Shu-Osher weights beta_k of the Euler
 # step in stage k (alpha_k = 1 - beta_k); with one stage the loop is the plain Euler loop.
+# RECONSTRUCT (compile-time): MUSCL-SPH pair states (Vila 1999), limited by the role
+# limited_slope; False compiles the first-order loop unchanged (its branches are pruned).
 
 # Slots of the diagnostics array read by swebench.engine.simulate.
 D_STEPS = 0
@@ -38,14 +40,91 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
     return amax
 
 
+@njit(cache=True)
+def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mirror, ghost_sign, grad):
+    """grad[:, i] = G_i = sum_j w_j (U_j - U_i) W'_ij of U = (H, Hu, X) at every real particle
+    (exact for linear U with a consistent operator; spec "Second order on particles"). A
+    ghost's own sum is cut off at the layer's edge: it takes its mirror's gradient times
+    ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary data: no slope)."""
+    for i in range(real_lo, real_hi):
+        if NB_WIDTH > 0:
+            k0 = (i - real_lo) * NB_WIDTH
+            k1 = k0 + NB_WIDTH
+        else:
+            k0 = nb_ptr[i - real_lo]
+            k1 = nb_ptr[i - real_lo + 1]
+        g_h = 0.0
+        g_q = 0.0
+        g_x = 0.0
+        for k in range(k0, k1):
+            j = nb_other[k]
+            w = nb_w[k]
+            g_h += w * (H[j] - H[i])
+            g_q += w * (Wq[j] - Wq[i])
+            g_x += w * (X[j] - X[i])
+        grad[0, i] = g_h
+        grad[1, i] = g_q
+        grad[2, i] = g_x
+    for k in range(ghost.size):
+        for v in range(3):
+            grad[v, ghost[k]] = ghost_sign[k, v] * grad[v, mirror[k]]
+
+
+@njit(cache=True)
+def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
+    """pair_pass on the pair's midpoint states (Vila's MUSCL-SPH): with r = x_R - x_L,
+    U_L+ = U_L + slope(G_L r, U_R - U_L) / 2 and U_R- = U_R - slope(G_R r, U_R - U_L) / 2
+    for U = (H, Hu, X); both stay between U_L and U_R for a TVD slope. At rest the H and Hu
+    differences vanish, so do their slopes, and the balance of section 4 holds for any X_ij.
+    With DRY, a pair with a dry end (X = 0) keeps its first-order states: a wet particle
+    next to a dry crest then sees the emerged lake's first-order balance."""
+    amax = 0.0
+    for p in range(pl.size):
+        L = pl[p]
+        R = pr[p]
+        H_l = H[L]
+        H_r = H[R]
+        q_l = Wq[L]
+        q_r = Wq[R]
+        x_l = X[L]
+        x_r = X[R]
+        if not DRY or (x_l > 0.0 and x_r > 0.0):
+            r = dist[p]
+            d = H_r - H_l
+            H_l += 0.5 * limited_slope(grad[0, L] * r, d)
+            H_r -= 0.5 * limited_slope(grad[0, R] * r, d)
+            d = q_r - q_l
+            q_l += 0.5 * limited_slope(grad[1, L] * r, d)
+            q_r -= 0.5 * limited_slope(grad[1, R] * r, d)
+            d = x_r - x_l
+            x_l += 0.5 * limited_slope(grad[2, L] * r, d)
+            x_r -= 0.5 * limited_slope(grad[2, R] * r, d)
+        f_h, f_q = flux(H_l, q_l, H_r, q_r, g)
+        x_p, H_p = pair_average(f_h, x_l, H_l, x_r, H_r)
+        m_h[p] = x_p * f_h
+        m_q[p] = x_p * f_q
+        m_x[p] = x_p
+        m_H[p] = H_p
+        amax = max(amax, C[L], C[R])
+    return amax
+
+
 @njit(cache=True, inline="always")
 def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values, edge,
-                 g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H):
+                 g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, muscl):
     """Ghosts, primitive variables and pair fluxes of the state (h, q); returns the largest
-    wave speed and the rate sum ghost_weight * X_ij F_h,ij at which mass enters."""
+    wave speed and the rate sum ghost_weight * X_ij F_h,ij at which mass enters. With
+    RECONSTRUCT the pair fluxes are taken on the MUSCL states of the pairs, from the tuple
+    muscl = (real_lo, real_hi, nb_ptr, nb_other, nb_w, dist, grad, ghost_sign) (one argument:
+    a call of more than 30 arguments cannot be inlined)."""
     apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
     primitives(h, q, z, H, X, Wq, C, g, dry_tol)
-    amax = pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
+    if RECONSTRUCT:
+        real_lo, real_hi, nb_ptr, nb_other, nb_w, dist, grad, ghost_sign = muscl
+        gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mirror, ghost_sign, grad)
+        amax = muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad)
+    else:
+        amax = pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
     inflow = 0.0
     for k in range(ghost_pair.size):
         inflow += ghost_weight[k] * m_h[ghost_pair[k]]
@@ -143,7 +222,7 @@ def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_
 def runge_kutta_step(dt, retry, inflow, h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
                      nb_ptr, nb_pair, nb_other, nb_w, ghost_pair, ghost_weight,
                      ghost, mirror, side, kinds, values, edge, g, dry_tol, depth_tol,
-                     H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n):
+                     H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, muscl):
     """The STAGES stages of one step of length dt from U^n = (h, q), a copy of which is in
     (h_n, q_n). The first stage's pair fluxes are at hand (mass inflow rate ``inflow``)
     unless ``retry`` (a retry with a halved dt). Ghosts are set before, and the depth checked
@@ -162,7 +241,7 @@ def runge_kutta_step(dt, retry, inflow, h, q, z, real_lo, real_hi, pl, pr, s1, s
     for stage in range(STAGES):
         if stage > 0 or retry:
             _, inflow = state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds,
-                                     values, edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H)
+                                     values, edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, muscl)
         bad, not_finite, c, o, e = particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair,
                                                  nb_other, nb_w, g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H,
                                                  h_new, q_new, h_n, q_n, BETA[stage])
@@ -189,9 +268,11 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             nb_ptr, nb_pair, nb_other, nb_w, ghost_pair, ghost_weight,
             ghost, mirror, side, kinds, values, edge,
             g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol, max_dt_halvings,
-            H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, diag):
+            H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, dist, grad, ghost_sign, diag):
     """Steps of the hybrid scheme with the compiled-in integrator until t_end (or failure,
-    or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler).
+    or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler); dist
+    (the pairs' x_R - x_L), grad (3 x particles) and ghost_sign (ghosts x 3) serve the
+    MUSCL states (empty without RECONSTRUCT).
 
     Particle i's pairs are nb_pair[nb_ptr[r]:nb_ptr[r + 1]], r = i - real_lo, with the other
     particle nb_other and the weight nb_w = w_j W'_ij of the pair in sums at i; when every
@@ -211,6 +292,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
     smax = 0.0
     for i in range(real_lo, real_hi):
         smax = max(smax, sabs[i])
+    muscl = (real_lo, real_hi, nb_ptr, nb_other, nb_w, dist, grad, ghost_sign)
     while status == RUNNING:
         if t >= t_end:
             status = FINISHED
@@ -226,7 +308,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
                 q_n[i] = q[i]
         # The time step is chosen once, from the state at the start of the step.
         amax, inflow = state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values,
-                                    edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H)
+                                    edge, g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, muscl)
         rate = smax * amax
         dt = cfl / rate if rate > 0.0 else t_end - t
         if t + dt > t_end:
@@ -308,7 +390,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
                 bad, not_finite, clamped, outside, excursion, boundary_mass = runge_kutta_step(
                     dt, halving > 0, inflow, h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz, nb_ptr, nb_pair,
                     nb_other, nb_w, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values, edge, g,
-                    dry_tol, depth_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n)
+                    dry_tol, depth_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, muscl)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:

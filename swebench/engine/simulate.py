@@ -114,15 +114,19 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     flags = _flags(scene, source_entry)
     flags.update(neighbour_layout(nb))
     flags.update(_integrator_flags(config, registry))
+    slope, reconstruct = reconstruction_plugins(config, registry)
+    flags.update(reconstruct)
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
     module = codegen.build(("_common.py", "_sph_loop.py"),
-                           {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj},
+                           {"flux": flux, "pair_average": pair, "xbar_average": xbar, "source": source_entry.obj,
+                            **slope},
                            flags, compiled=config.compiled)
     m, n_pairs = x.size, pairs.left.size
     scratch = [np.zeros(m) for _ in range(4)] + [np.zeros(n_pairs) for _ in range(4)] + [np.zeros(m), np.zeros(m)]
     scratch += _stage_arrays(config, registry, m)
+    scratch += _muscl_arrays(reconstruct["RECONSTRUCT"], pairs, ghosted, scene)
     diag = np.zeros(N_DIAG)
     lo, hi = ghosted.real.start, ghosted.real.stop
     head = [h, q, z, lo, hi, pairs.left, pairs.right, s1, sabs, dz, nb.ptr, nb.pair, nb.other, nb.weight,
@@ -143,6 +147,25 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
         result.diagnostics["xbar_outside_range"] = int(diag[5])
         result.diagnostics["xbar_max_excursion"] = float(diag[6])
     return result
+
+
+# How a ghost's gradient of (H, Hu, X) follows its mirror's, by boundary kind: a periodic
+# ghost is a shifted copy (+1); a mirrored value has the mirrored gradient (-1), and a wall's
+# negated discharge the same gradient (+1); inflow and outflow ghosts hold boundary data, not
+# an extension of the solution: no slope (0).
+GHOST_SLOPE_SIGNS = {"periodic": (1.0, 1.0, 1.0), "wall": (-1.0, 1.0, -1.0), "transmissive": (-1.0, -1.0, -1.0),
+                     "inflow": (0.0, 0.0, 0.0), "outflow": (0.0, 0.0, 0.0)}
+
+
+def _muscl_arrays(reconstruct: bool, pairs, ghosted, scene) -> list:
+    """The MUSCL-SPH arrays of the loop: the pairs' x_R - x_L, the particles' gradients of
+    (H, Hu, X) and each ghost's gradient signs; empty without reconstruction (allocated only
+    when RECONSTRUCT)."""
+    if not reconstruct:
+        return [np.zeros(0), np.zeros((3, 0)), np.zeros((0, 3))]
+    kinds = (scene.left.kind, scene.right.kind)
+    signs = np.array([GHOST_SLOPE_SIGNS[kinds[s]] for s in ghosted.side], dtype=float).reshape(-1, 3)
+    return [pairs.geometry.distance.copy(), np.zeros((3, ghosted.x.size)), signs]
 
 
 def _operator_name(config) -> str:
