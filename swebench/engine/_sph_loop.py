@@ -42,10 +42,14 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
 
 @njit(cache=True)
 def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mirror, ghost_sign, grad):
-    """grad[:, i] = G_i = sum_j w_j (U_j - U_i) W'_ij of U = (H, Hu, X) at every real particle
-    (exact for linear U with a consistent operator; spec "Second order on particles"). A
-    ghost's own sum is cut off at the layer's edge: it takes its mirror's gradient times
-    ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary data: no slope)."""
+    """grad[:3, i] = G_i = sum_j w_j (U_j - U_i) W'_ij of U = (H, u, X) at every real particle
+    (exact for linear U with a consistent operator; spec "Second order on particles"), and
+    grad[3] = u itself. A ghost's own sum is cut off at the layer's edge: it takes its
+    mirror's gradient times ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary
+    data: no slope)."""
+    u = grad[3]
+    for i in range(H.size):
+        u[i] = Wq[i] / H[i]
     for i in range(real_lo, real_hi):
         if NB_WIDTH > 0:
             k0 = (i - real_lo) * NB_WIDTH
@@ -60,7 +64,7 @@ def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mir
             j = nb_other[k]
             w = nb_w[k]
             g_h += w * (H[j] - H[i])
-            g_q += w * (Wq[j] - Wq[i])
+            g_q += w * (u[j] - u[i])
             g_x += w * (X[j] - X[i])
         grad[0, i] = g_h
         grad[1, i] = g_q
@@ -72,9 +76,12 @@ def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mir
 
 @njit(cache=True)
 def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
-    """pair_pass on the pair's midpoint states (Vila's MUSCL-SPH): with r = x_R - x_L,
-    U_L+ = U_L + slope(G_L r, U_R - U_L) / 2 and U_R- = U_R - slope(G_R r, U_R - U_L) / 2
-    for U = (H, Hu, X); both stay between U_L and U_R for a TVD slope. At rest the H and Hu
+    """pair_pass on the pair's midpoint states (MUSCL-SPH, Vila 1999): with r = x_R - x_L and
+    d = U_R - U_L, U_L+ = U_L + slope(2 G_L r - d, d) / 2 and U_R- = U_R - slope(d, 2 G_R r - d) / 2
+    for U = (H, u, X), and Hu = H u: slope(backward, forward) as the reconstruction kind defines it, the
+    missing difference extrapolated from the particle's gradient. Both states stay between
+    U_L and U_R for a TVD slope (so does u, hence the wave speeds), and on a lattice each particle's two states at +-r are
+    U_i -+ s_i / 2 with one slope s_i, as in finite volumes (depths stay >= 0). At rest the H and Hu
     differences vanish, so do their slopes, and the balance of section 4 holds for any X_ij.
     With DRY, a pair with a dry end (X = 0) keeps its first-order states: a wet particle
     next to a dry crest then sees the emerged lake's first-order balance."""
@@ -84,22 +91,24 @@ def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
         R = pr[p]
         H_l = H[L]
         H_r = H[R]
-        q_l = Wq[L]
-        q_r = Wq[R]
+        u_l = grad[3, L]
+        u_r = grad[3, R]
         x_l = X[L]
         x_r = X[R]
         if not DRY or (x_l > 0.0 and x_r > 0.0):
-            r = dist[p]
+            # The pair's difference d is L's forward and R's backward difference; the other
+            # one is extrapolated from the gradient, 2 G r - d (exact on a lattice).
+            r2 = 2.0 * dist[p]
             d = H_r - H_l
-            H_l += 0.5 * limited_slope(grad[0, L] * r, d)
-            H_r -= 0.5 * limited_slope(grad[0, R] * r, d)
-            d = q_r - q_l
-            q_l += 0.5 * limited_slope(grad[1, L] * r, d)
-            q_r -= 0.5 * limited_slope(grad[1, R] * r, d)
+            H_l += 0.5 * limited_slope(grad[0, L] * r2 - d, d)
+            H_r -= 0.5 * limited_slope(d, grad[0, R] * r2 - d)
+            d = u_r - u_l
+            u_l += 0.5 * limited_slope(grad[1, L] * r2 - d, d)
+            u_r -= 0.5 * limited_slope(d, grad[1, R] * r2 - d)
             d = x_r - x_l
-            x_l += 0.5 * limited_slope(grad[2, L] * r, d)
-            x_r -= 0.5 * limited_slope(grad[2, R] * r, d)
-        f_h, f_q = flux(H_l, q_l, H_r, q_r, g)
+            x_l += 0.5 * limited_slope(grad[2, L] * r2 - d, d)
+            x_r -= 0.5 * limited_slope(d, grad[2, R] * r2 - d)
+        f_h, f_q = flux(H_l, H_l * u_l, H_r, H_r * u_r, g)
         x_p, H_p = pair_average(f_h, x_l, H_l, x_r, H_r)
         m_h[p] = x_p * f_h
         m_q[p] = x_p * f_q

@@ -149,7 +149,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     return result
 
 
-# How a ghost's gradient of (H, Hu, X) follows its mirror's, by boundary kind: a periodic
+# How a ghost's gradient of (H, u, X) follows its mirror's, by boundary kind: a periodic
 # ghost is a shifted copy (+1); a mirrored value has the mirrored gradient (-1), and a wall's
 # negated discharge the same gradient (+1); inflow and outflow ghosts hold boundary data, not
 # an extension of the solution: no slope (0).
@@ -159,13 +159,13 @@ GHOST_SLOPE_SIGNS = {"periodic": (1.0, 1.0, 1.0), "wall": (-1.0, 1.0, -1.0), "tr
 
 def _muscl_arrays(reconstruct: bool, pairs, ghosted, scene) -> list:
     """The MUSCL-SPH arrays of the loop: the pairs' x_R - x_L, the particles' gradients of
-    (H, Hu, X) and each ghost's gradient signs; empty without reconstruction (allocated only
-    when RECONSTRUCT)."""
+    (H, u, X) and u, and each ghost's gradient signs; empty without reconstruction (allocated
+    only when RECONSTRUCT)."""
     if not reconstruct:
-        return [np.zeros(0), np.zeros((3, 0)), np.zeros((0, 3))]
+        return [np.zeros(0), np.zeros((4, 0)), np.zeros((0, 3))]
     kinds = (scene.left.kind, scene.right.kind)
     signs = np.array([GHOST_SLOPE_SIGNS[kinds[s]] for s in ghosted.side], dtype=float).reshape(-1, 3)
-    return [pairs.geometry.distance.copy(), np.zeros((3, ghosted.x.size)), signs]
+    return [pairs.geometry.distance.copy(), np.zeros((4, ghosted.x.size)), signs]
 
 
 def _operator_name(config) -> str:
