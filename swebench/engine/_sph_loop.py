@@ -42,14 +42,13 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
 
 @njit(cache=True)
 def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mirror, ghost_sign, grad):
-    """grad[:3, i] = G_i = sum_j w_j (U_j - U_i) W'_ij of U = (H, u, X) at every real particle
+    """grad[i, :3] = G_i = sum_j w_j (U_j - U_i) W'_ij of U = (H, u, X) at every real particle
     (exact for linear U with a consistent operator; spec "Second order on particles"), and
-    grad[3] = u itself. A ghost's own sum is cut off at the layer's edge: it takes its
-    mirror's gradient times ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary
-    data: no slope)."""
-    u = grad[3]
+    grad[i, 3] = u_i itself (a particle's four numbers side by side, as the pair pass reads
+    them). A ghost's own sum is cut off at the layer's edge: it takes its mirror's gradient
+    times ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary data: no slope)."""
     for i in range(H.size):
-        u[i] = Wq[i] / H[i]
+        grad[i, 3] = Wq[i] / H[i]
     for i in range(real_lo, real_hi):
         if NB_WIDTH > 0:
             k0 = (i - real_lo) * NB_WIDTH
@@ -58,20 +57,23 @@ def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mir
             k0 = nb_ptr[i - real_lo]
             k1 = nb_ptr[i - real_lo + 1]
         g_h = 0.0
-        g_q = 0.0
+        g_u = 0.0
         g_x = 0.0
+        H_i = H[i]
+        u_i = grad[i, 3]
+        X_i = X[i]
         for k in range(k0, k1):
             j = nb_other[k]
             w = nb_w[k]
-            g_h += w * (H[j] - H[i])
-            g_q += w * (u[j] - u[i])
-            g_x += w * (X[j] - X[i])
-        grad[0, i] = g_h
-        grad[1, i] = g_q
-        grad[2, i] = g_x
+            g_h += w * (H[j] - H_i)
+            g_u += w * (grad[j, 3] - u_i)
+            g_x += w * (X[j] - X_i)
+        grad[i, 0] = g_h
+        grad[i, 1] = g_u
+        grad[i, 2] = g_x
     for k in range(ghost.size):
         for v in range(3):
-            grad[v, ghost[k]] = ghost_sign[k, v] * grad[v, mirror[k]]
+            grad[ghost[k], v] = ghost_sign[k, v] * grad[mirror[k], v]
 
 
 @njit(cache=True)
@@ -91,8 +93,8 @@ def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
         R = pr[p]
         H_l = H[L]
         H_r = H[R]
-        u_l = grad[3, L]
-        u_r = grad[3, R]
+        u_l = grad[L, 3]
+        u_r = grad[R, 3]
         x_l = X[L]
         x_r = X[R]
         if not DRY or (x_l > 0.0 and x_r > 0.0):
@@ -100,14 +102,14 @@ def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
             # one is extrapolated from the gradient, 2 G r - d (exact on a lattice).
             r2 = 2.0 * dist[p]
             d = H_r - H_l
-            H_l += 0.5 * limited_slope(grad[0, L] * r2 - d, d)
-            H_r -= 0.5 * limited_slope(d, grad[0, R] * r2 - d)
+            H_l += 0.5 * limited_slope(grad[L, 0] * r2 - d, d)
+            H_r -= 0.5 * limited_slope(d, grad[R, 0] * r2 - d)
             d = u_r - u_l
-            u_l += 0.5 * limited_slope(grad[1, L] * r2 - d, d)
-            u_r -= 0.5 * limited_slope(d, grad[1, R] * r2 - d)
+            u_l += 0.5 * limited_slope(grad[L, 1] * r2 - d, d)
+            u_r -= 0.5 * limited_slope(d, grad[R, 1] * r2 - d)
             d = x_r - x_l
-            x_l += 0.5 * limited_slope(grad[2, L] * r2 - d, d)
-            x_r -= 0.5 * limited_slope(d, grad[2, R] * r2 - d)
+            x_l += 0.5 * limited_slope(grad[L, 2] * r2 - d, d)
+            x_r -= 0.5 * limited_slope(d, grad[R, 2] * r2 - d)
         f_h, f_q = flux(H_l, H_l * u_l, H_r, H_r * u_r, g)
         x_p, H_p = pair_average(f_h, x_l, H_l, x_r, H_r)
         m_h[p] = x_p * f_h
@@ -280,7 +282,7 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
             H, X, Wq, C, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, dist, grad, ghost_sign, diag):
     """Steps of the hybrid scheme with the compiled-in integrator until t_end (or failure,
     or steady state). h_n, q_n keep U^n during a multi-stage step (empty for Euler); dist
-    (the pairs' x_R - x_L), grad (3 x particles) and ghost_sign (ghosts x 3) serve the
+    (the pairs' x_R - x_L), grad (particles x 4) and ghost_sign (ghosts x 3) serve the
     MUSCL states (empty without RECONSTRUCT).
 
     Particle i's pairs are nb_pair[nb_ptr[r]:nb_ptr[r + 1]], r = i - real_lo, with the other

@@ -162,10 +162,10 @@ def _muscl_arrays(reconstruct: bool, pairs, ghosted, scene) -> list:
     (H, u, X) and u, and each ghost's gradient signs; empty without reconstruction (allocated
     only when RECONSTRUCT)."""
     if not reconstruct:
-        return [np.zeros(0), np.zeros((4, 0)), np.zeros((0, 3))]
+        return [np.zeros(0), np.zeros((0, 4)), np.zeros((0, 3))]
     kinds = (scene.left.kind, scene.right.kind)
     signs = np.array([GHOST_SLOPE_SIGNS[kinds[s]] for s in ghosted.side], dtype=float).reshape(-1, 3)
-    return [pairs.geometry.distance.copy(), np.zeros((4, ghosted.x.size)), signs]
+    return [pairs.geometry.distance.copy(), np.zeros((ghosted.x.size, 4)), signs]
 
 
 def _operator_name(config) -> str:
