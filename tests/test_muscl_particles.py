@@ -38,9 +38,9 @@ def test_sph_wb_takes_the_reconstruction_key_and_defaults_to_none():
 def test_second_order_with_one_euler_stage_is_refused_naming_the_fix():
     # Measured before refusing it: simple-wave, mc, N = 400, L-inf error of h 6.7 with euler
     # against 8.9e-6 with ssp-rk2 (and 0.57 / 3.7e-5 at N = 200): MUSCL + Euler is unstable.
-    with pytest.raises(ConfigError, match=r"reconstruction = 'mc' \(second order\) with integrator = 'euler' "
-                                          r"is unstable.*set integrator = \"ssp-rk2\""):
-        RunConfig(scene="simple-wave", scheme="sph-wb", n=50, reconstruction="mc").resolve(REG)
+    with pytest.raises(ConfigError, match=r"reconstruction = 'mc' is second order in space, but integrator = "
+                                          r"'euler' is of order 1; set integrator = \"ssp-rk2\""):
+        swebench.simulate(scene="simple-wave", scheme="sph-wb", n=50, reconstruction="mc", registry=REG)
     # First order with Euler stays the default.
     assert RunConfig(scene="simple-wave", scheme="sph-wb", n=50, reconstruction="none").resolve(REG).integrator == "euler"
 
@@ -54,6 +54,17 @@ def test_mc_is_second_order_on_the_simple_wave_where_first_order_is_not():
     assert np.log2(coarse / fine) > 1.9, (coarse, fine)
     first_order = _simple_wave(200, reconstruction="none", integrator="ssp-rk2").errors["l1_h"]
     assert fine < first_order / 50
+
+
+def test_nearest_neighbours_on_a_flat_bottom_are_the_finite_volume_muscl():
+    # Cubic spline at h = dx: the pair states are the cells' face states (same variables X, u,
+    # H, same slope(backward, forward), same ghost rules), so with both sources zero on a flat
+    # bottom the particles compute the cells' MUSCL scheme (measured 4e-13 in h, 1.6e-12 in q).
+    # Over a bottom the sources differ, as at first order (goutal-sf, t = 50 s: 1.2e-3 in h).
+    particles = _simple_wave(100)
+    cells = swebench.simulate(scene="simple-wave", n=100, registry=REG, **{**MUSCL, "scheme": "hydrostatic-upwind"})
+    assert particles.cost["steps"] == cells.cost["steps"]
+    assert np.abs(particles.h - cells.h).max() < 1e-11 and np.abs(particles.q - cells.q).max() < 1e-11
 
 
 def _wave_scenes_file(tmp_path, shift):
@@ -118,14 +129,16 @@ def test_periodic_ghosts_copy_gradients_so_the_seam_is_not_special(tmp_path):
     assert np.abs(np.roll(moved.q, -k) - base.q).max() < 1e-11
 
 
-def test_wall_ghosts_mirror_gradients_like_the_periodic_extension(tmp_path):
-    # Between walls (h even, q odd across each wall) the scheme must compute the periodic
+@pytest.mark.parametrize("h_ratio", [1.0, pytest.param(2.0, marks=pytest.mark.slow)])
+def test_wall_ghosts_mirror_gradients_like_the_periodic_extension(tmp_path, h_ratio):
+    # Between walls (h, Z even, q odd across each wall) the scheme must compute the periodic
     # problem of twice the length with the mirrored state, restricted to one half: the wall
-    # ghosts' gradients follow their mirrors with the sign rules (H, X: -1; Hu: +1).
-    # At h = 2 dx (three pairs across each wall): with nearest neighbours the wall pair's
-    # differences of H and X vanish (mirrored values), and only u's rule would be tested.
+    # ghosts' gradients follow their mirrors with the sign rules (H, X: -1; u: +1). With
+    # nearest neighbours the wall pair's differences of H and X vanish (mirrored values) and
+    # only u's rule is tested; at h = 2 dx (three pairs across each wall) every rule is: each
+    # other choice of signs, or zero slopes, fails it (measured).
     registry = _wave_scenes_file(tmp_path, shift=0.0)
-    wide = dict(MUSCL, h_ratio=2.0, steps=60)
+    wide = dict(MUSCL, h_ratio=h_ratio, steps=60)
     walls = swebench.simulate(scene="mirror-walls", n=40, registry=registry, **wide).fields
     whole = swebench.simulate(scene="mirror-periodic", n=80, registry=registry, **wide).fields
     assert np.abs(whole.q[40:] + whole.q[:40][::-1]).max() < 1e-13  # the periodic run stays mirrored

@@ -165,7 +165,6 @@ class RunConfig:
                 continue
             entry = registry.get(kind, name, f"{where}: {key}")
             _check_role(entry, key, scheme, where)
-        _check_second_order_integrator(resolved, registry, where)
         # Without a source plugin the scheme works on (h, hu) (the hydrostatic reconstruction).
         hx_variables = (resolved.source is not None
                         and registry.get("source", resolved.source).properties["variables"] == "HX")
@@ -200,20 +199,6 @@ def _check_role(entry, key, scheme, where):
     if key == "source" and props["discretisation"] != scheme.discretisation:
         raise ConfigError(f"{where}: source = {entry.name!r} is written for {props['discretisation']}, "
                           f"but scheme {scheme.name!r} works on {scheme.discretisation}")
-
-
-def _check_second_order_integrator(resolved, registry, where):
-    """A second-order reconstruction needs an integrator of order >= 2: with one forward-Euler
-    stage MUSCL is unstable (measured on simple-wave with mc, N = 400: L-inf error of h 6.7
-    with euler, 8.9e-6 with ssp-rk2)."""
-    if resolved.reconstruction is None:
-        return
-    if registry.get("reconstruction", resolved.reconstruction).properties["order"] < 2:
-        return
-    if registry.get("integrator", resolved.integrator).properties["order"] < 2:
-        raise ConfigError(f"{where}: reconstruction = {resolved.reconstruction!r} (second order) with integrator = "
-                          f"{resolved.integrator!r} is unstable (MUSCL with one forward-Euler stage); "
-                          'set integrator = "ssp-rk2" (or "ssp-rk3")')
 
 
 def _check_initial_state(scene, n, hx_variables, where, datum=0.0):

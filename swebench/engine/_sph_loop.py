@@ -48,7 +48,7 @@ def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mir
     them). A ghost's own sum is cut off at the layer's edge: it takes its mirror's gradient
     times ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary data: no slope)."""
     for i in range(H.size):
-        grad[i, 3] = Wq[i] / H[i]
+        grad[i, 3] = Wq[i] / H[i] if H[i] > 0.0 else 0.0  # H = h on (h, hu): dry
     for i in range(real_lo, real_hi):
         if NB_WIDTH > 0:
             k0 = (i - real_lo) * NB_WIDTH

@@ -115,6 +115,7 @@ def simulate_particles(config, scene: Scene, registry) -> RunResult:
     flags.update(neighbour_layout(nb))
     flags.update(_integrator_flags(config, registry))
     slope, reconstruct = reconstruction_plugins(config, registry)
+    _refuse_one_stage_muscl(config, registry, reconstruct["RECONSTRUCT"])
     flags.update(reconstruct)
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
