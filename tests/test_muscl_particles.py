@@ -203,3 +203,21 @@ def test_depths_stay_nonnegative_on_the_hard_scenes(scene, limiter):
 def test_second_order_on_the_simple_wave_up_to_800_particles(limiter):
     errors = [_simple_wave(n, reconstruction=limiter).errors["l1_h"] for n in (200, 400, 800)]
     assert all(np.log2(a / b) > 1.8 for a, b in zip(errors, errors[1:])), errors
+
+
+def test_the_convergence_table_tells_limiters_apart():
+    # Runs that differ only in their reconstruction are separate lines of `swebench converge`
+    # (they were merged into the first one's before).
+    import pandas as pd
+
+    from swebench.analysis.convergence import convergence_table
+
+    runs = [dict(scene="simple-wave", scheme="sph-wb", flux="hll", kernel="cubic-spline", h_ratio=1.0, n=n,
+                 reconstruction=limiter, integrator="ssp-rk2", status="ok", l1_h=error, l2dx_h=error, linf_h=error,
+                 l1_q=error, l2dx_q=error, linf_q=error)
+            for limiter, scale in (("mc", 1.0), ("minmod", 3.0)) for n, error in ((100, 4e-4 * scale), (200, 1e-4 * scale))]
+    tidy = convergence_table(pd.DataFrame(runs))
+    l1 = tidy[(tidy.variable == "h") & (tidy.norm == "l1")]
+    assert sorted(l1.combination.unique()) == ["sph-wb hll cubic-spline h/dx=1 reconstruction=mc",
+                                               "sph-wb hll cubic-spline h/dx=1 reconstruction=minmod"]
+    assert np.allclose(l1.dropna(subset=["eoc"]).eoc, 2.0)

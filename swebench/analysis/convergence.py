@@ -51,7 +51,7 @@ TIDY_COLUMNS = ("case", "scheme", "combination", "flux", "kernel", "h_ratio", "v
 # Plugin choices besides scheme, flux, kernel and h/dx that name a combination when they vary.
 _OFF_VALUES = ("uniform", "0", "0.0", "False", "sph")
 _OTHER_KEYS = ("pair_average", "xbar_average", "source", "layout", "jitter", "renormalise", "operator", "cfl",
-               "steady_tol", "order", "limiter")
+               "steady_tol", "order", "limiter", "reconstruction", "integrator")
 UNITS = {("h", "l1"): "m$^2$", ("h", "l2dx"): "m$^{3/2}$", ("h", "linf"): "m",
          ("q", "l1"): "m$^3$/s", ("q", "l2dx"): "m$^{5/2}$/s", ("q", "linf"): "m$^2$/s"}
 NORM_LABELS = {"l1": "L^1", "l2dx": "L^2", "linf": "L^\\infty"}
