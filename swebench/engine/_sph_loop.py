@@ -78,15 +78,16 @@ def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mir
 
 @njit(cache=True)
 def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
-    """pair_pass on the pair's midpoint states (MUSCL-SPH, Vila 1999): with r = x_R - x_L and
-    d = U_R - U_L, U_L+ = U_L + slope(2 G_L r - d, d) / 2 and U_R- = U_R - slope(d, 2 G_R r - d) / 2
-    for U = (H, u, X), and Hu = H u: slope(backward, forward) as the reconstruction kind defines it, the
-    missing difference extrapolated from the particle's gradient. Both states stay between
-    U_L and U_R for a TVD slope (so does u, hence the wave speeds), and on a lattice each particle's two states at +-r are
-    U_i -+ s_i / 2 with one slope s_i, as in finite volumes (depths stay >= 0). At rest the H and Hu
-    differences vanish, so do their slopes, and the balance of section 4 holds for any X_ij.
-    With DRY, a pair with a dry end (X = 0) keeps its first-order states: a wet particle
-    next to a dry crest then sees the emerged lake's first-order balance."""
+    """pair_pass on the pairs' midpoint states (MUSCL-SPH, Vila 1999; spec "Second order on
+    particles"). With r = x_R - x_L and d = U_R - U_L for U = (H, u, X),
+        U_L+ = U_L + slope(2 G_L r - d, d) / 2,    U_R- = U_R - slope(d, 2 G_R r - d) / 2,
+    slope(backward, forward) as the reconstruction kind defines it, the difference that is
+    not the pair's extrapolated from the particle's gradient; Hu = H u. For a TVD slope both
+    states lie between U_L and U_R (u too: the wave speeds stay bounded), and on a lattice a
+    particle's states at -+r are U_i -+ s_i / 2 with one slope, as in finite volumes. At rest
+    the H and u differences vanish, so do their slopes, and the balance of section 4 holds
+    for any X_ij. With DRY a pair with a dry end (X = 0) keeps its first-order states, so a
+    wet particle next to a dry crest keeps the emerged lake's first-order balance."""
     amax = 0.0
     for p in range(pl.size):
         L = pl[p]
