@@ -252,14 +252,15 @@ def faces(ghosted: GhostedSet, pairs: Pairs, periodic: bool) -> np.ndarray:
         ghost_side = np.full(n, -1, dtype=np.int64)
         ghost_side[ghosted.ghost] = ghosted.side
         side = np.maximum(ghost_side[pairs.left], ghost_side[pairs.right])  # -1: a real pair
-        key = _face_key(np.minimum(a, b), np.maximum(a, b), side + 1, 3)
+        # The side codes: 0, 1 in 1D; a code per transformation in 2D (particles2d).
+        key = _face_key(np.minimum(a, b), np.maximum(a, b), side + 1, int(side.max(initial=-1)) + 2)
     return np.unique(key, return_inverse=True)[1].astype(np.int64).ravel()
 
 
 def _face_key(a, b, c=None, c_range=1):
     """One int64 per pair ordered as the tuples (a, b, c) are, 0 <= a, b < n, 0 <= c < c_range:
     sorting integers is several times faster than ``np.unique(axis=1)`` on the stacked tuples,
-    and gives the same face numbers. (n^2 c_range < 2^63 up to 1.7e9 particles with c_range 3.)"""
+    and gives the same face numbers. (n^2 c_range < 2^63: 1.7e9 particles with c_range 3.)"""
     n = max(int(a.max(initial=0)), int(b.max(initial=0))) + 1
     key = a.astype(np.int64) * n + b
     return key if c is None else key * c_range + c
