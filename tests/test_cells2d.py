@@ -199,6 +199,7 @@ def test_mass_and_momentum_are_conserved_over_a_flat_periodic_bottom(scheme):
     assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_a_closed_box_conserves_mass_with_topography():
     # The LeVeque hump with walls on all four edges: mass to round-off.
     scene = replace(REG.get("scene", "leveque-hump-2d").obj, left=WALL, right=WALL, t_end=0.1)
@@ -241,6 +242,7 @@ def test_a_steady_shear_is_kept_exactly_the_tangential_velocity_is_not_diffused(
     assert np.array_equal(result.fields.hv, hv0)
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_time_step_halving_rescues_the_thin_layer_in_2d():
     scene = replace(periodic_wave_scene(), name="thin-2d", initial=_thin_wave)
     result = run_scene(scene, n=20, cfl=2.0, max_dt_halvings=None)
@@ -302,6 +304,7 @@ def transposed(scene):
                    top=scene.right)
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_the_channel_along_y_is_the_transposed_channel_along_x():
     # The inflow, outflow and wall ghosts of the y edges against those of the x edges.
     along_x = run2d("goutal-tfs-2d", n=100, t_end=10.0)

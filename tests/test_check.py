@@ -43,8 +43,12 @@ def swebench(*args, cwd):
 # table, and test_fluxes.py / test_well_balanced.py check every flux's contracts and lake at
 # rest. The other fluxes' whole batteries run with -m slow.
 FULL_BATTERY_FLUXES = ("hll",)
+# The f-wave schemes' batteries: the Bernoulli ones in the default suite (the trapezoidal ones
+# share their loops but for one flag), all of them with -m slow.
+SLOW_SCHEMES = ("fwave", "sph-fwave")
 BATTERY_CASES = [pytest.param(kind, name, id=f"{kind}-{name}",
-                              marks=[pytest.mark.slow] if kind == "flux" and name not in FULL_BATTERY_FLUXES else [])
+                              marks=[pytest.mark.slow] if (kind == "flux" and name not in FULL_BATTERY_FLUXES)
+                              or (kind == "scheme" and name in SLOW_SCHEMES) else [])
                  for kind, name in BUILTINS]
 
 

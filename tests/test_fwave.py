@@ -177,6 +177,7 @@ def test_keeps_the_lake_at_rest(registry, scheme, scene):
     assert q_max < ROUND_OFF and surface < ROUND_OFF
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_conserves_mass_in_a_closed_box(registry, scheme):
     scene = registry.get("scene", "closed-bump").obj
@@ -186,6 +187,7 @@ def test_conserves_mass_in_a_closed_box(registry, scheme):
     assert np.abs(result.fields.q).max() > 1e-4  # the hump moves: not a test at rest
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_emerged_lake_and_dry_bed_dam_break_with_the_fallback(registry):
     # One compiled combination with dry areas: the emerged lake stays at rest (the hydrostatic
     # fallback at the shore), and Ritter's dry-bed dam break stays positive, conserving mass.
@@ -208,6 +210,7 @@ def smooth_errors(registry, scheme, reconstruction, ns, fine):
     return np.array(errors)
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_second_order_with_the_wave_limiter(registry):
     # mc: the first-order scheme's EOC is 1.0 here, the corrected one's about 2.
     errors = smooth_errors(registry, "fwave", "mc", (50, 100, 200), 800)

@@ -74,6 +74,7 @@ def test_bernoulli_keeps_the_subcritical_flow_on_any_particle_set(registry, part
     assert dq.max() <= 1e-10 and result.metrics["l1_h"] <= 1e-11
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_bernoulli_is_exact_on_irregular_particles(registry):
     """The same on +-30 % jittered particles with 4-5 neighbours each (consistent operator),
     N = 100 to t = 600 s (measured at N = 200: L-inf(q) 2e-13)."""
@@ -147,6 +148,7 @@ def test_lakes_stay_at_rest(registry, scheme, scene, particles):
     assert np.abs(result.fields.h - h_rest).max() <= ROUND_OFF
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 @pytest.mark.parametrize("scene", ["closed-bump", "flat-periodic"])
 def test_mass_is_conserved_under_closure(registry, scene):
     """On +-30 % jittered particles with the consistent operator (closed: sum_j c_ij n_ij = 0)
@@ -157,6 +159,7 @@ def test_mass_is_conserved_under_closure(registry, scene):
     assert abs(np.sum(f.volume * f.h) - np.sum(f.volume * h0)) <= ROUND_OFF * np.sum(f.volume * h0)
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_without_closure_mass_is_not_conserved(registry):
     """The fluctuation form is the flux form less 2 f(U_i) sum_j w_ij: with the raw SPH
     operator on jittered particles (sum_j w_ij != 0) mass changes (measured 3.7e-5 after
@@ -168,6 +171,7 @@ def test_without_closure_mass_is_not_conserved(registry):
 
 @pytest.mark.parametrize("scene, particles", [("ritter", NEAREST), ("thacker", NEAREST), ("lake-emerged", NEAREST),
                                               ("dam-break-strong", NEAREST)])
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_hard_scenes_keep_the_depth_non_negative(registry, scene, particles):
     """CFL 0.45 to the scene's end time, N = 100: no negative depth (a run fails on one).
     Thacker's wet/dry front needs the middle-depth test of dry_face (with the dry-side

@@ -127,6 +127,7 @@ def test_muscl_keeps_the_lake_at_rest_with_every_limiter(registry, scheme, scene
     assert result.status == "ok" and rest_error(registry, scene, result) <= 1e-12
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_muscl_conserves_mass_between_walls_and_on_a_periodic_domain(registry):
     # Walls: the ghost's velocity slope is its mirror's, so the wall's mass flux vanishes;
     # periodic: the ghosts' slopes are their mirrors', so the two ends see the same face.
@@ -146,6 +147,7 @@ def test_muscl_conserves_mass_with_every_limiter(registry, scheme):
             assert abs(total_mass(end) - total_mass(start)) <= 1e-14 * total_mass(start), (scene, reconstruction)
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 @pytest.mark.parametrize("scheme", [HR, HU])
 def test_muscl_keeps_depths_non_negative_on_a_dry_bed(registry, scheme):
     result = muscl(registry, "ritter", scheme, 50)
@@ -237,6 +239,7 @@ def one_step_residual(registry, scheme, reconstruction, n):
     return float(np.sum(result.fields.volume * change)) / result.diagnostics["dt_max"]
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 @pytest.mark.parametrize("scheme", [HR, HU])
 def test_muscl_source_is_second_order_consistent_over_topography(registry, scheme):
     # The residual of the exact steady flow falls by 4 when N doubles (by 2 at first order);

@@ -56,6 +56,7 @@ def test_mc_is_second_order_on_the_simple_wave_where_first_order_is_not():
     assert fine < first_order / 50
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_nearest_neighbours_on_a_flat_bottom_are_the_finite_volume_muscl():
     # Cubic spline at h = dx: the pair states are the cells' face states (same variables X, u,
     # H, same slope(backward, forward), same ghost rules), so with both sources zero on a flat
@@ -116,6 +117,7 @@ def _wave_scenes_file(tmp_path, shift):
     return load_registry([str(path)])
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_periodic_ghosts_copy_gradients_so_the_seam_is_not_special(tmp_path):
     # Moving the wave by k spacings moves the result by k particles, to round-off: the ghosts
     # across the periodic seam reconstruct like interior particles (with zero slopes on the
@@ -155,6 +157,7 @@ def test_the_lake_stays_at_rest_with_mc(lake):
     assert measure.ok and measure.value < 1e-14, measure
 
 
+@pytest.mark.slow  # default-suite budget: the 2-core CI machine, cold cache
 def test_mass_is_conserved_to_round_off_in_a_closed_box_with_mc():
     measure = mass_conservation(REG, scene="closed-bump", **MUSCL)
     assert measure.ok and measure.value < 1e-14, measure

@@ -211,3 +211,17 @@ def test_equal_error_table_gives_each_combination_its_cost_relative_to_the_refer
         equal_error_table(table, "clawpack")
     with pytest.raises(ConfigError, match="matches 2 combinations"):
         equal_error_table(table, "s")
+
+
+@pytest.mark.slow
+def test_bench_orders_times_each_scheme_at_both_orders():
+    out = subprocess.run([sys.executable, "-m", "swebench", "bench", "--sizes", "50", "--budget", "2e4", "--no-cold",
+                          "-j", "1", "--orders"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    df = pd.read_csv(io.StringIO(out.stdout))
+    orders = df[df.benchmark == "order_cost"]
+    second = orders[orders.order == 2]
+    assert set(second.scheme) == {"hydrostatic-upwind", "hydrostatic-reconstruction", "sph-wb", "fwave",
+                                  "fwave-bernoulli"}
+    assert (second.ratio_to_first_order.astype(float) > 1.0).all()
+    assert set(orders[orders.order == 1].scheme) >= {"sph-fwave", "sph-fwave-bernoulli"}

@@ -396,3 +396,18 @@ def test_the_table_prints_each_run_once_and_shows_a_choice_that_varies():
     assert len(table) == 2 and list(table["cfl"]) == ["0.45", "0.9"]
     assert list(table.columns).index("cfl") == list(table.columns).index("n") - 1
     assert "cfl" not in paper_table(df.iloc[:2]).columns
+
+
+def test_the_comparison_studies_resolve():
+    """The work-precision study with the peer and the talk's table with every scheme name
+    existing schemes and keys (PyClaw's rows resolve without Clawpack; they fail only when run)."""
+    from swebench.core.registry import load_registry
+    from swebench.runner.study import load_study, resolve_runs
+
+    registry = load_registry()
+    from pathlib import Path
+
+    root = Path(__file__).parents[1] / "studies"
+    for name, count in (("work_precision.toml", 144), ("paper_table_schemes.toml", 39)):
+        runs, _, _ = resolve_runs(load_study(root / name), registry)
+        assert len(runs) == count

@@ -55,9 +55,10 @@ def steps_for(n: int, budget: float = 2e7) -> int:
 
 
 def step_cost(registry, scheme: str, n: int, h_ratio: float | None = None, budget: float = 2e7,
-              repeat: int = 3) -> dict:
-    """Best-of-``repeat`` cost per particle-step of one scheme (compiled, after a warm-up)."""
-    extra = {"h_ratio": h_ratio} if h_ratio is not None else {}
+              repeat: int = 3, **choices) -> dict:
+    """Best-of-``repeat`` cost per particle-step of one scheme (compiled, after a warm-up),
+    with the run ``choices`` (e.g. reconstruction, integrator) given."""
+    extra = dict(choices, **({"h_ratio": h_ratio} if h_ratio is not None else {}))
     config = RunConfig(scene=SCENE, scheme=scheme, n=n, steps=steps_for(n, budget), **extra)
     run(RunConfig(scene=SCENE, scheme=scheme, n=min(n, 200), steps=5, **extra), registry)  # compile/load once
     best = None
@@ -71,7 +72,8 @@ def step_cost(registry, scheme: str, n: int, h_ratio: float | None = None, budge
     return {"benchmark": "step_cost", "scheme": scheme, "n": n, "h_ratio": h_ratio or "",
             "pairs_per_particle": round(cost["pairs_per_particle"], 3), "steps": cost["steps"],
             "ns_per_particle_step": cost["ns_per_particle_step"], "wall_setup": cost["wall_setup"],
-            "memory_mb": cost["memory_mb"], "max_rss_mb": cost["max_rss_mb"]}
+            "memory_mb": cost["memory_mb"], "max_rss_mb": cost["max_rss_mb"],
+            **({"choices": " ".join(f"{k}={v}" for k, v in sorted(choices.items()))} if choices else {})}
 
 
 def _bump(n: int):
@@ -86,6 +88,28 @@ def _bump(n: int):
 FUSED_FOR = {"hydrostatic-upwind": "hand-fused hydrostatic-upwind", "sph-wb": "hand-fused sph-wb nearest"}
 #: Built-in schemes timed without a fused loop of their own.
 OTHER_SCHEMES = ("hydrostatic-reconstruction",)
+#: ``--orders``: each scheme's first-order step against its second-order one (MUSCL needs a
+#: two-stage integrator; the f-wave schemes' limited waves are second order in one Euler stage).
+ORDER_PAIRS = {"hydrostatic-upwind": {"reconstruction": "mc", "integrator": "ssp-rk2"},
+               "hydrostatic-reconstruction": {"reconstruction": "mc", "integrator": "ssp-rk2"},
+               "sph-wb": {"reconstruction": "mc", "integrator": "ssp-rk2"},
+               "fwave": {"reconstruction": "mc"}, "fwave-bernoulli": {"reconstruction": "mc"}}
+#: ``--orders``: first-order schemes without a second-order variant, timed for the table.
+FIRST_ORDER_ONLY = ("sph-fwave", "sph-fwave-bernoulli")
+
+
+def order_costs(registry, n: int, budget: float) -> list[dict]:
+    """Rows ``order_cost``: each scheme at first order (Euler) and at second order, with the
+    second-order step's cost relative to the first-order one (``ratio_to_first_order``)."""
+    rows = []
+    for scheme, second in ORDER_PAIRS.items():
+        first = dict(step_cost(registry, scheme, n, budget=budget), benchmark="order_cost", order=1)
+        other = dict(step_cost(registry, scheme, n, budget=budget, **second), benchmark="order_cost", order=2)
+        other["ratio_to_first_order"] = other["ns_per_particle_step"] / first["ns_per_particle_step"]
+        rows += [first, other]
+    for scheme in FIRST_ORDER_ONLY:
+        rows.append(dict(step_cost(registry, scheme, n, budget=budget), benchmark="order_cost", order=1))
+    return rows
 
 
 def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3, scheme: str = "hydrostatic-upwind") -> dict:
@@ -176,7 +200,7 @@ def progress_line(row: dict) -> str:
 
 def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios=(1.0, 1.5, 2.0, 3.0),
                    study_path: Path | None = None, jobs: int | None = None, cold: bool = True,
-                   budget: float = 2e7, pyclaw: bool = False) -> pd.DataFrame:
+                   budget: float = 2e7, pyclaw: bool = False, order_sizes=()) -> pd.DataFrame:
     """The benchmark table: step costs per scheme and N, against the fused loop, per h/dx,
     and the paper table's wall time (warm, and cold if asked)."""
     rows = []
@@ -195,6 +219,8 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
             add(step_cost(registry, scheme, n, budget=budget))
     for ratio in neighbour_ratios:
         add(step_cost(registry, "sph-wb", 200, h_ratio=ratio, budget=budget))
+    for n in order_sizes:
+        add(*order_costs(registry, n, budget))
     if pyclaw:
         add(*peer_comparison(registry))
     if study_path is not None:
@@ -227,6 +253,9 @@ def configure_parser(p) -> None:
     options.add_jobs_option(p)
     p.add_argument("--pyclaw", action="store_true",
                    help="also time the peer scheme pyclaw-fwave on the transcritical bump (optional extra [pyclaw])")
+    p.add_argument("--orders", action="store_true",
+                   help="also time each scheme's first- and second-order step at every size (rows order_cost, with "
+                        "ratio_to_first_order)")
     p.add_argument("--budget", type=float, default=2e7, metavar="PARTICLE_STEPS",
                    help="particle-steps per timing (default 2e7)")
     p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")
@@ -239,7 +268,8 @@ def cmd_bench(args) -> int:
     if not table.is_file():
         raise SwebenchError(f"--table {args.table}: no such study file (run from the project folder or give a path)")
     df = run_benchmarks(registry, sizes=sizes, study_path=table, jobs=args.jobs, cold=not args.no_cold,
-                        budget=args.budget, pyclaw=args.pyclaw)
+                        budget=args.budget, pyclaw=args.pyclaw,
+                        order_sizes=tuple(args.sizes) if args.orders else ())
     if args.output:
         from swebench.runner.execute import write_csv
 

@@ -9,6 +9,20 @@ WALL = 2
 TRANSMISSIVE = 3
 PERIODIC = 4
 
+# Slots of the diagnostics array every loop fills (read by swebench.engine.simulate); the
+# particle loop adds its X-bar slots 5 and 6.
+D_STEPS = 0
+D_TIME = 1
+D_STATUS = 2
+D_FAIL_INDEX = 3
+D_DT_REDUCTIONS = 4
+D_BOUNDARY_MASS = 7
+D_CLAMPED = 8
+D_DT_MIN = 9
+D_DT_MAX = 10
+D_RESIDUAL = 11
+MAX_DT_HALVINGS = 30
+
 # Failure codes of a run.
 RUNNING = 0
 FINISHED = 1

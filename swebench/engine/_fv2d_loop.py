@@ -9,17 +9,7 @@
 #       reconstructed depths (h_{f-}^2, h_{f+}^2) with HYDROSTATIC_RECONSTRUCTION.
 # Compile-time flags as in _fv_loop.py: HX_VARIABLES, DRY, HYDROSTATIC_RECONSTRUCTION, STAGES, BETA.
 
-D_STEPS = 0
-D_TIME = 1
-D_STATUS = 2
-D_FAIL_INDEX = 3
-D_DT_REDUCTIONS = 4
-D_BOUNDARY_MASS = 7
-D_CLAMPED = 8
-D_DT_MIN = 9
-D_DT_MAX = 10
-D_RESIDUAL = 11
-MAX_DT_HALVINGS = 30
+# The diagnostics slots D_* and MAX_DT_HALVINGS are in _common.py.
 
 
 @njit(cache=True)

@@ -17,17 +17,7 @@
 # hydrostatic upwind scheme (X = h / H at the faces); the sources take the face values.
 # (With FWAVE, RECONSTRUCT means the f-wave scheme's second-order wave correction instead.)
 
-D_STEPS = 0
-D_TIME = 1
-D_STATUS = 2
-D_FAIL_INDEX = 3
-D_DT_REDUCTIONS = 4
-D_BOUNDARY_MASS = 7
-D_CLAMPED = 8
-D_DT_MIN = 9
-D_DT_MAX = 10
-D_RESIDUAL = 11
-MAX_DT_HALVINGS = 30
+# The diagnostics slots D_* and MAX_DT_HALVINGS are in _common.py.
 
 
 @njit(cache=True, inline="always")

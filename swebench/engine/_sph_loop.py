@@ -8,20 +8,9 @@
 # FWAVE, PSI_BERNOULLI (compile-time): the fluctuation (f-wave) pair term of _fwave.py instead of
 # flux, averages and source (docs/numerics.md, "Fluctuation schemes on particles").
 
-# Slots of the diagnostics array read by swebench.engine.simulate.
-D_STEPS = 0
-D_TIME = 1
-D_STATUS = 2
-D_FAIL_INDEX = 3
-D_DT_REDUCTIONS = 4
+# The particle loop's own slots of the diagnostics array (the others are in _common.py).
 D_XBAR_OUTSIDE = 5
 D_XBAR_EXCURSION = 6
-D_BOUNDARY_MASS = 7
-D_CLAMPED = 8
-D_DT_MIN = 9
-D_DT_MAX = 10
-D_RESIDUAL = 11
-MAX_DT_HALVINGS = 30
 
 
 @njit(cache=True)

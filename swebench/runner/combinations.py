@@ -18,7 +18,7 @@ COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar
 CHOICE_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
 # The "off" value of an option (uniform layout, no jitter, no renormalisation): left out of
 # names, so that runs without the option keep their short names.
-OFF_VALUES = ("uniform", "0", "0.0", "False")
+OFF_VALUES = ("uniform", "0", "0.0", "False", "none", "euler")
 
 
 def present(value) -> bool:
@@ -60,13 +60,17 @@ def varying_keys(df: pd.DataFrame) -> list[str]:
 
 
 def combination_label(row, keys) -> str:
-    """``scheme key=value ...`` over ``keys``, unset choices left out."""
+    """``scheme key=value ...`` over ``keys``, unset and "off" choices (no reconstruction, the
+    Euler step, ...) left out, numbers as printed (an order 2.0 read back from a table is 2)."""
     parts = []
     for key in keys:
         value = row.get(key)
         if not present(value):
             continue
-        parts.append(f"{value}" if key == "scheme" else f"{key}={value}")
+        if key == "scheme":
+            parts.append(f"{value}")
+        elif choice_text(value) not in OFF_VALUES:
+            parts.append(f"{key}={choice_text(value)}")
     return " ".join(parts)
 
 
