@@ -140,7 +140,8 @@ def _dry_corner(x, y):
 # -- the lake at rest, conservation, symmetry ------------------------------------------------
 
 @pytest.mark.parametrize("scene, scheme", [("lake-immersed-2d", "hydrostatic-upwind"),
-                                           ("lake-island-2d", "hydrostatic-upwind"),
+                                           pytest.param("lake-island-2d", "hydrostatic-upwind",
+                                                        marks=pytest.mark.slow),
                                            pytest.param("lake-island-2d", "hydrostatic-reconstruction",
                                                         marks=pytest.mark.slow)])
 def test_the_lake_stays_at_rest_for_1000_steps(scene, scheme):

@@ -43,9 +43,9 @@ def swebench(*args, cwd):
 # table, and test_fluxes.py / test_well_balanced.py check every flux's contracts and lake at
 # rest. The other fluxes' whole batteries run with -m slow.
 FULL_BATTERY_FLUXES = ("hll",)
-# The f-wave schemes' batteries: the Bernoulli ones in the default suite (the trapezoidal ones
-# share their loops but for one flag), all of them with -m slow.
-SLOW_SCHEMES = ("fwave", "sph-fwave")
+# The f-wave schemes' batteries: the cells' Bernoulli one in the default suite (the others
+# share its pair term; tests/test_fwave_particles.py runs the particle loops), all with -m slow.
+SLOW_SCHEMES = ("fwave", "sph-fwave", "sph-fwave-bernoulli")
 BATTERY_CASES = [pytest.param(kind, name, id=f"{kind}-{name}",
                               marks=[pytest.mark.slow] if (kind == "flux" and name not in FULL_BATTERY_FLUXES)
                               or (kind == "scheme" and name in SLOW_SCHEMES) else [])
@@ -69,6 +69,7 @@ def test_report_prints_a_table_with_every_check():
     assert text.rstrip().endswith("all declared properties hold")
 
 
+@pytest.mark.slow  # two whole batteries (Roe's flux, the naive source): 30 s from an empty cache
 def test_an_undeclared_property_is_a_measurement_not_a_failure():
     # Roe's flux is not declared positive and is not: its positivity checks are reported with
     # the measured value. The naive SPH source is not declared conservative, and is not on

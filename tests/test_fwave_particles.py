@@ -132,7 +132,7 @@ LAKES = [pytest.param("lake-immersed", NEAREST, id="immersed-lattice"),
          pytest.param("lake-wavy", NEAREST, id="wavy-lattice"),
          pytest.param("lake-emerged", NEAREST, id="emerged-lattice"),
          pytest.param("lake-immersed", IRREGULAR, id="immersed-jitter30"),
-         pytest.param("lake-wavy", IRREGULAR, id="wavy-jitter30"),
+         pytest.param("lake-wavy", IRREGULAR, id="wavy-jitter30", marks=pytest.mark.slow),
          # dry areas on irregular particles: a compiled combination of its own
          pytest.param("lake-emerged", IRREGULAR, id="emerged-jitter30", marks=pytest.mark.slow)]
 

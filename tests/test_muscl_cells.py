@@ -111,7 +111,8 @@ def total_mass(result):
 # Three compiled combinations in the default suite (mc with ssp-rk2: the hydrostatic
 # reconstruction with and without dry states, hydrostatic upwind with them); the other
 # limiters and hydrostatic upwind without dry states are in the slow tests.
-@pytest.mark.parametrize("scheme, scene", [(HR, "lake-immersed"), (HR, "lake-wavy"), (HR, "lake-emerged"),
+@pytest.mark.parametrize("scheme, scene", [(HR, "lake-immersed"), pytest.param(HR, "lake-wavy", marks=pytest.mark.slow),
+                                           pytest.param(HR, "lake-emerged", marks=pytest.mark.slow),
                                            (HU, "lake-emerged")])
 def test_muscl_keeps_the_lake_at_rest(registry, scheme, scene):
     result = muscl(registry, scene, scheme, 50, steps=200)

@@ -151,7 +151,8 @@ def test_wall_ghosts_mirror_gradients_like_the_periodic_extension(tmp_path, h_ra
 
 # -- exact properties ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("lake", LAKES)
+@pytest.mark.parametrize("lake", [pytest.param(lake, marks=[] if lake == "lake-emerged" else pytest.mark.slow)
+                                  for lake in LAKES])
 def test_the_lake_stays_at_rest_with_mc(lake):
     measure = lake_at_rest(REG, scene=lake, **MUSCL)  # n = 80, 200 steps, tol 1e-12
     assert measure.ok and measure.value < 1e-14, measure
