@@ -46,9 +46,13 @@ FULL_BATTERY_FLUXES = ("hll",)
 # The f-wave schemes' batteries: the cells' Bernoulli one in the default suite (the others
 # share its pair term; tests/test_fwave_particles.py runs the particle loops), all with -m slow.
 SLOW_SCHEMES = ("fwave", "sph-fwave", "sph-fwave-bernoulli")
+# Batteries whose loops other default tests compile and run (tests/test_integrators.py,
+# tests/test_well_balanced.py): whole, with -m slow only (the 5-minute budget of the suite).
+SLOW_BATTERIES = (("integrator", "ssp-rk3"), ("average", "centred"))
 BATTERY_CASES = [pytest.param(kind, name, id=f"{kind}-{name}",
                               marks=[pytest.mark.slow] if (kind == "flux" and name not in FULL_BATTERY_FLUXES)
-                              or (kind == "scheme" and name in SLOW_SCHEMES) else [])
+                              or (kind == "scheme" and name in SLOW_SCHEMES)
+                              or (kind, name) in SLOW_BATTERIES else [])
                  for kind, name in BUILTINS]
 
 
