@@ -58,29 +58,8 @@ def fwave_fluctuations(h_l, q_l, h_r, q_r, psi_q, g, dry_tol):
     """(A-delta_h, A-delta_q, A+delta_h, A+delta_q, max |s_k|) of delta = f(U_r) - f(U_l) -
     (0, psi_q): the left-going waves' sum, the right-going waves' sum, the largest speed."""
     beta1, beta2, s1, s2 = fwave_strengths(h_l, q_l, h_r, q_r, psi_q, g, dry_tol)
-    lm_h = 0.0
-    lm_q = 0.0
-    rp_h = 0.0
-    rp_q = 0.0
-    # s1 <= s2, so wave 1 is the only one that can go left alone.
-    if s1 < 0.0:
-        lm_h += beta1
-        lm_q += beta1 * s1
-    elif s1 > 0.0:
-        rp_h += beta1
-        rp_q += beta1 * s1
-    else:
-        lm_h += 0.5 * beta1
-        rp_h += 0.5 * beta1
-    if s2 < 0.0:
-        lm_h += beta2
-        lm_q += beta2 * s2
-    elif s2 > 0.0:
-        rp_h += beta2
-        rp_q += beta2 * s2
-    else:
-        lm_h += 0.5 * beta2
-        rp_h += 0.5 * beta2
+    lm_h, lm_q = left_going(beta1, beta2, s1, s2)
+    rp_h, rp_q = right_going(beta1, beta2, s1, s2)
     return lm_h, lm_q, rp_h, rp_q, max(abs(s1), abs(s2))
 
 
@@ -419,3 +398,21 @@ def left_going(beta1, beta2, s1, s2):
     elif s2 == 0.0:
         lm_h += 0.5 * beta2
     return lm_h, lm_q
+
+
+@njit(cache=True, inline="always")
+def right_going(beta1, beta2, s1, s2):
+    """A+delta = the waves with s_k > 0 (half of one with s_k = 0): left_going's complement."""
+    rp_h = 0.0
+    rp_q = 0.0
+    if s1 > 0.0:
+        rp_h += beta1
+        rp_q += beta1 * s1
+    elif s1 == 0.0:
+        rp_h += 0.5 * beta1
+    if s2 > 0.0:
+        rp_h += beta2
+        rp_q += beta2 * s2
+    elif s2 == 0.0:
+        rp_h += 0.5 * beta2
+    return rp_h, rp_q

@@ -62,24 +62,6 @@ def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
 
 
 @njit(cache=True, inline="always")
-def right_going(beta1, beta2, s1, s2):
-    """A+delta = the waves with s_k > 0 (half of one with s_k = 0): left_going's complement."""
-    rp_h = 0.0
-    rp_q = 0.0
-    if s1 > 0.0:
-        rp_h += beta1
-        rp_q += beta1 * s1
-    elif s1 == 0.0:
-        rp_h += 0.5 * beta1
-    if s2 > 0.0:
-        rp_h += beta2
-        rp_q += beta2 * s2
-    elif s2 == 0.0:
-        rp_h += 0.5 * beta2
-    return rp_h, rp_q
-
-
-@njit(cache=True, inline="always")
 def fwave_mass_flux(p, pl, h, q, m_h, dry_tol):
     """The pair's numerical mass flux F_h = f_h(U_L) + A-delta_h (what crosses a ghost pair)."""
     L = pl[p]
