@@ -39,16 +39,18 @@ def swebench(*args, cwd):
 # -- (a) every built-in plugin passes its battery ------------------------------------------------
 
 # A flux's battery compiles a loop for every source, average and scheme it is paired with
-# (about 20 s from an empty cache); the default suite runs it for HLL, the flux of the talk's
-# table, and test_fluxes.py / test_well_balanced.py check every flux's contracts and lake at
-# rest. The other fluxes' whole batteries run with -m slow.
-FULL_BATTERY_FLUXES = ("hll",)
+# (about 20 s from an empty cache). The default suite runs that battery on third-party fluxes
+# (tests/test_readme.py's example, the installed package below), and test_fluxes.py /
+# test_well_balanced.py check every built-in flux's contracts and lake at rest; the built-in
+# fluxes' whole batteries run with -m slow.
+FULL_BATTERY_FLUXES = ()
 # The f-wave schemes' batteries: the cells' Bernoulli one in the default suite (the others
 # share its pair term; tests/test_fwave_particles.py runs the particle loops), all with -m slow.
 SLOW_SCHEMES = ("fwave", "sph-fwave", "sph-fwave-bernoulli")
 # Batteries whose loops other default tests compile and run (tests/test_integrators.py,
 # tests/test_well_balanced.py): whole, with -m slow only (the 5-minute budget of the suite).
-SLOW_BATTERIES = (("integrator", "ssp-rk3"), ("average", "centred"))
+SLOW_BATTERIES = (("integrator", "ssp-rk2"), ("integrator", "ssp-rk3"), ("average", "centred"),
+                  ("average", "pointwise"), ("source", "pointwise-fv"), ("source", "pointwise-sph"))
 BATTERY_CASES = [pytest.param(kind, name, id=f"{kind}-{name}",
                               marks=[pytest.mark.slow] if (kind == "flux" and name not in FULL_BATTERY_FLUXES)
                               or (kind == "scheme" and name in SLOW_SCHEMES)

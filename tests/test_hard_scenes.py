@@ -179,9 +179,16 @@ def test_leveque_perturbation():
 # (and 400, 1600) and CFL 0.45, with no time-step halving and no clamped depth; none fails.
 # Roe (not declared positive) happens to pass too: with Z > 0 where it is dry, the fluxes
 # only ever see W = (H, Hu) with H >= delta > 0.
-@pytest.mark.parametrize("scene", HARD)
-@pytest.mark.parametrize("scheme", ["sph-wb", "hydrostatic-upwind", "hydrostatic-reconstruction"])
-@pytest.mark.parametrize("flux", POSITIVE_FLUXES)
+# Each (flux, scheme, scene) compiles its own loop: by default every scheme on every hard
+# scene with HLL and every positive flux on Ritter's dry bed; the whole product with -m slow.
+POSITIVITY_CASES = [pytest.param(flux, scheme, scene,
+                                 marks=[] if flux == "hll" or scene == "ritter" else [pytest.mark.slow])
+                    for flux in POSITIVE_FLUXES
+                    for scheme in ("sph-wb", "hydrostatic-upwind", "hydrostatic-reconstruction")
+                    for scene in HARD]
+
+
+@pytest.mark.parametrize("flux, scheme, scene", POSITIVITY_CASES)
 def test_positive_fluxes_keep_depths_nonnegative(scene, scheme, flux):
     particles = dict(kernel="cubic-spline", h_ratio=1.0) if scheme == "sph-wb" else {}
     r = run(RunConfig(scene=scene, scheme=scheme, n=100, flux=flux, cfl=0.45, **particles), REG)

@@ -27,9 +27,22 @@ def lake_deviation(registry, steps=1000, **config):
     return np.abs(f.q).max(), max(surface_error, dry_error)
 
 
-@pytest.mark.parametrize("scene", LAKES)
-@pytest.mark.parametrize("flux", FLUXES)
-@pytest.mark.parametrize("kernel", KERNELS)
+def on_the_cross(*params, first=None):
+    """A product of parameter lists in which only the "cross" runs by default: the cases that
+    differ from ``first`` (the first value of each list) in one parameter at most; the rest of
+    the product with -m slow (each case compiles its own loop: the 5-minute budget)."""
+    import itertools
+
+    first = first or [values[0] for values in params]
+    cases = []
+    for combo in itertools.product(*params):
+        off = sum(value != base for value, base in zip(combo, first))
+        cases.append(pytest.param(*combo, marks=[pytest.mark.slow] if off > 1 else []))
+    return cases
+
+
+@pytest.mark.parametrize("kernel, flux, scene", on_the_cross(KERNELS, FLUXES, LAKES,
+                                                              first=["cubic-spline", "hll", "lake-emerged"]))
 def test_conservative_sph_keeps_lake_at_rest(registry, scene, flux, kernel):
     q_max, surface = lake_deviation(registry, scene=scene, scheme="sph-wb", n=80, flux=flux, kernel=kernel,
                                     h_ratio=1.3)
@@ -43,9 +56,9 @@ def test_conservative_sph_keeps_lake_at_rest_at_other_h(registry, scene, h_ratio
     assert q_max < ROUND_OFF and surface < ROUND_OFF
 
 
-@pytest.mark.parametrize("scene", LAKES + ["lake-wavy"])
-@pytest.mark.parametrize("source", ["berthon-foucher", "berthon-foucher-faces"])
-@pytest.mark.parametrize("flux", FLUXES)
+@pytest.mark.parametrize("flux, source, scene", on_the_cross(FLUXES, ["berthon-foucher", "berthon-foucher-faces"],
+                                                              LAKES + ["lake-wavy"],
+                                                              first=["hll", "berthon-foucher", "lake-emerged"]))
 def test_hydrostatic_upwind_keeps_lake_at_rest(registry, scene, source, flux):
     q_max, surface = lake_deviation(registry, scene=scene, scheme="hydrostatic-upwind", n=80, flux=flux,
                                     source=source)
