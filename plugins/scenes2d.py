@@ -1,6 +1,8 @@
 """Built-in 2D scenes on boxes (docs/numerics.md, "Two dimensions on cells"): lakes at rest
 over an immersed bump and around an island, LeVeque's small pulse over a hump, the
-Goutal-Maurel bumps extruded across a walled channel, and an oblique dam break.
+Goutal-Maurel bumps extruded across a walled channel, an oblique dam break, Thacker's planar
+surface rotating in a paraboloid (exact, wetting and drying) and a circular dam break (with a
+reference from the radial equations, docs/numerics.md "The radial reference").
 
 Names end in ``-2d``. Functions take one coordinate array per axis, ``topography(x, y)``,
 ``initial(x, y) -> (h, hu, hv)``, ``exact(x, y, t) -> (h, hu, hv)``, and are module-level
@@ -29,6 +31,12 @@ REF_LEVEQUE = ("R. J. LeVeque (1998), Balancing source terms and flux gradients 
 REF_GOUTAL = ("N. Goutal, F. Maurel (1997), Proceedings of the 2nd Workshop on Dam-Break Wave Simulation, "
               "EDF-DER report HE-43/97/016/B, extruded across a channel with walls; O. Delestre et al. (2013), "
               "SWASHES, section 3.1")
+REF_THACKER = ("W. C. Thacker (1981), Some exact solutions to the nonlinear shallow-water wave equations, "
+               "J. Fluid Mech. 107, 499-508; O. Delestre et al. (2013), SWASHES, Int. J. Numer. Meth. Fluids "
+               "72, 269-300, section 4.2.2 (planar surface in a paraboloid)")
+REF_CIRCULAR = ("E. F. Toro (2001), Shock-Capturing Methods for Free-Surface Shallow Flows, Wiley, section 12.4 "
+                "(the circular dam break and the radial equations); reference: the radial equations solved by "
+                "second-order finite volumes on 4000 annuli (swebench.core.radial)")
 REF_OBLIQUE = ("J. J. Stoker (1957), Water Waves, Interscience, along the normal of the dam (rotational "
                "invariance of the shallow-water equations); O. Delestre et al. (2013), SWASHES, section 4.1.1")
 
@@ -36,6 +44,24 @@ REF_OBLIQUE = ("J. J. Stoker (1957), Water Waves, Interscience, along the normal
 #: a multiple of 25.
 CHANNEL_WIDTH = 1.0
 WALL = Boundary("wall")
+
+#: Thacker's planar surface in a paraboloid, SWASHES 4.2.2's parameters: bowl radius a, depth
+#: h0 at the centre of the water, the water's centre circling the bowl's at the distance eta,
+#: the box [0, L]^2 with L = 4. (SWASHES lists r0 = 0.8 too: it belongs to the curved-surface
+#: case, 4.2.1, not to this one.) The water stays within eta + a = 1.5 of the centre, 0.5
+#: from the walls; omega = sqrt(2 g h0) / a = 1.4007 rad/s, period 4.4857 s.
+THACKER_2D = dict(a=1.0, h0=0.1, eta=0.5, centre=(2.0, 2.0))
+THACKER_2D_BOX = 4.0
+#: Z <- Z + h0 (1 + 0.01): min Z = 0.01 h0 > 0 under the dry cells, as the 1D bowl's shift
+#: (plugins/hard_scenes.py) for the (H, X) schemes.
+THACKER_2D_SHIFT = THACKER_2D["h0"] * 1.01
+#: The circular dam break: h = 2 inside r0 = 0.3 of the centre of [0, 2]^2, h = 1 outside, at
+#: rest, flat bottom, walls. At t = 0.1 the rarefaction has reached the centre (at 0.068 s)
+#: and the shock is at r = 0.70, 0.3 short of the nearest wall, so the radial reference on
+#: [0, 1] with a wall at r = 1 is the solution of the box (still at rest beyond r = 0.75).
+CIRCULAR = dict(h_in=2.0, h_out=1.0, r0=0.3, centre=(1.0, 1.0))
+CIRCULAR_RADIUS = 1.0
+CIRCULAR_T_END = 0.1
 
 
 # -- building blocks -----------------------------------------------------------------------
@@ -110,6 +136,28 @@ def oblique_initial(x, y, h_deep, h_shallow, g):
     return oblique_dam_break(x, y, 0.0, h_deep, h_shallow, g)
 
 
+def thacker_bowl_2d(x, y):
+    """Thacker's paraboloid Z = h0 (r^2 / a^2 - 1), shifted by THACKER_2D_SHIFT."""
+    return exact.thacker_paraboloid(x, y, THACKER_2D["a"], THACKER_2D["h0"], THACKER_2D["centre"],
+                                    shift=THACKER_2D_SHIFT)
+
+
+def thacker_2d_exact(x, y, t):
+    return exact.thacker_planar_2d(x, y, t, g=G, **THACKER_2D)
+
+
+def thacker_2d_initial(x, y):
+    return thacker_2d_exact(x, y, 0.0)
+
+
+def circular_exact(x, y, t):
+    return exact.circular_dam_break(x, y, t, radius=CIRCULAR_RADIUS, g=G, **CIRCULAR)
+
+
+def circular_initial(x, y):
+    return exact.circular_column(x, y, **CIRCULAR)
+
+
 # -- the scenes ------------------------------------------------------------------------------
 
 def _lake(name, description, topography, dry):
@@ -155,6 +203,20 @@ def build_scenes() -> list[Scene]:
               initial=partial(oblique_initial, **oblique), left=Boundary("periodic"), right=Boundary("periodic"),
               bottom=Boundary("periodic"), top=Boundary("periodic"), t_end=0.02, g=G,
               exact=partial(oblique_dam_break, **oblique), flat=True, tags=("dam-break", "conservation", "2d")),
+        Scene(name="thacker-2d",
+              description=(f"Thacker's planar surface rotating in a paraboloid (wetting and drying), one period "
+                           f"T = {2 * math.pi / exact.thacker_frequency(THACKER_2D['a'], THACKER_2D['h0'], G):.5f} s, "
+                           f"bowl shifted by {THACKER_2D_SHIFT:g} (z_shift), walls, exact solution"),
+              domain=Domain((0.0, 0.0), (THACKER_2D_BOX, THACKER_2D_BOX)), topography=thacker_bowl_2d,
+              initial=thacker_2d_initial, left=WALL, right=WALL, bottom=WALL, top=WALL,
+              t_end=2.0 * math.pi / exact.thacker_frequency(THACKER_2D["a"], THACKER_2D["h0"], G), g=G,
+              exact=thacker_2d_exact, dry=True, z_shift=THACKER_2D_SHIFT, tags=("wet-dry", "unsteady", "2d")),
+        Scene(name="circular-dam-break-2d",
+              description=("Circular dam break (h = 2 inside r = 0.3, 1 outside) on a flat bottom with walls, "
+                           "reference: the radial equations at high resolution"),
+              domain=Domain((0.0, 0.0), (2.0, 2.0)), topography=flat_bottom, initial=circular_initial,
+              left=WALL, right=WALL, bottom=WALL, top=WALL, t_end=CIRCULAR_T_END, g=G, exact=circular_exact,
+              flat=True, tags=("dam-break", "2d")),
     ]
 
 
@@ -165,10 +227,11 @@ def flat_bottom(x, y):
 
 REFERENCES = {"lake-immersed-2d": REF_LAKE, "lake-island-2d": REF_LAKE, "leveque-hump-2d": REF_LEVEQUE,
               "goutal-tf-2d": REF_GOUTAL, "goutal-tfs-2d": REF_GOUTAL, "goutal-sf-2d": REF_GOUTAL,
-              "oblique-riemann-2d": REF_OBLIQUE}
+              "oblique-riemann-2d": REF_OBLIQUE, "thacker-2d": REF_THACKER, "circular-dam-break-2d": REF_CIRCULAR}
 
 
 @swebench.hookimpl
 def swebench_register(registry):
     for scene in build_scenes():
-        registry.add_scene(scene, reference=REFERENCES[scene.name])
+        extra = {"z_shift": scene.z_shift} if scene.z_shift else {}
+        registry.add_scene(scene, reference=REFERENCES[scene.name], **extra)

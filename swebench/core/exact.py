@@ -8,7 +8,10 @@ arrays of the same shape, with q = h u the discharge.
   Bernoulli relation  q^2 / (2 g h^2) + h + Z = C,  i.e. the cubic
   h^3 + (Z - C) h^2 + q^2 / (2 g) = 0.
 - Dam breaks: Stoker (1957) on a wet bed, Ritter (1892) on a dry bed.
-- Thacker (1981): a planar free surface oscillating in a parabolic bowl (wetting and drying).
+- Thacker (1981): a planar free surface oscillating in a parabolic bowl (wetting and drying),
+  and in 2D the planar surface rotating in a paraboloid (SWASHES 4.2.2).
+- The circular dam break in 2D: the radial reference of :mod:`swebench.core.radial` at the
+  distance from the centre (2D functions take x, y and return (h, hu, hv)).
 
 References
 ----------
@@ -30,6 +33,8 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
+
+from swebench.core import radial
 
 # -- the Goutal-Maurel bump --------------------------------------------------------------
 
@@ -295,6 +300,65 @@ def thacker_planar(x, t, a, h0, amplitude, x_c, g):
     h = np.maximum(h0 * (1.0 - ((x - c) / a) ** 2), 0.0)
     u = amplitude * omega * math.sin(omega * t)
     return h, np.where(h > 0.0, h * u, 0.0)
+
+
+# -- Thacker's planar surface in a paraboloid (2D) -------------------------------------------
+
+def thacker_paraboloid(x, y, a, h0, centre, shift=0.0):
+    """The paraboloid of revolution Z = h0 (r^2 / a^2 - 1) + shift, r = |(x, y) - centre|
+    (SWASHES 4.2.2); ``shift`` as in :func:`thacker_topography`."""
+    dx = np.asarray(x, dtype=float) - centre[0]
+    dy = np.asarray(y, dtype=float) - centre[1]
+    return h0 * ((dx * dx + dy * dy) / (a * a) - 1.0) + shift
+
+
+def thacker_planar_2d(x, y, t, a, h0, eta, centre, g):
+    """Thacker's planar surface rotating in the paraboloid Z = h0 (r^2/a^2 - 1) (exact).
+
+    (Thacker 1981; SWASHES 4.2.2, "planar surface in a paraboloid".) With
+    omega = sqrt(2 g h0)/a and (X, Y) = (x, y) - centre, the free surface is the plane
+    h + Z = eta h0 / a^2 (2 X cos(omega t) + 2 Y sin(omega t) - eta), the velocity
+    (u, v) = eta omega (-sin(omega t), cos(omega t)) is the same at every wet point, and
+    h = h0 (1 - |(X, Y) - eta (cos(omega t), sin(omega t))|^2 / a^2) where this is positive,
+    0 (dry) elsewhere: a paraboloid of water of radius a whose centre circles the bowl's at
+    the distance eta, wetting ahead and drying behind. Period 2 pi / omega; the volume
+    pi a^2 h0 / 2 is constant; a constant added to Z (the shift) changes nothing. Returns
+    (h, hu, hv).
+    """
+    omega = thacker_frequency(a, h0, g)
+    cos, sin = math.cos(omega * t), math.sin(omega * t)
+    dx = np.asarray(x, dtype=float) - centre[0] - eta * cos
+    dy = np.asarray(y, dtype=float) - centre[1] - eta * sin
+    h = np.maximum(h0 * (1.0 - (dx * dx + dy * dy) / (a * a)), 0.0)
+    wet = h > 0.0
+    return h, np.where(wet, -eta * omega * sin * h, 0.0), np.where(wet, eta * omega * cos * h, 0.0)
+
+
+# -- the circular dam break (2D) --------------------------------------------------------------
+
+def circular_column(x, y, h_in, h_out, r0, centre):
+    """A cylinder of water: h = h_in where |(x, y) - centre| < r0, h_out elsewhere, at rest."""
+    dx = np.asarray(x, dtype=float) - centre[0]
+    dy = np.asarray(y, dtype=float) - centre[1]
+    h = np.where(dx * dx + dy * dy < r0 * r0, h_in, h_out).astype(float)
+    return h, np.zeros_like(h), np.zeros_like(h)
+
+
+def circular_dam_break(x, y, t, h_in, h_out, r0, centre, radius, g, cells=radial.REFERENCE_CELLS):
+    """The circular dam break's reference at time t: the radial solution of
+    :func:`swebench.core.radial.radial_dam_break` (``cells`` annuli on [0, radius], computed
+    once per parameters) interpolated at r = |(x, y) - centre|, its radial discharge split
+    along (x, y) - centre. Valid while the waves have not reached ``radius`` (beyond it, the
+    water is at rest). Returns (h, hu, hv)."""
+    dx = np.asarray(x, dtype=float) - centre[0]
+    dy = np.asarray(y, dtype=float) - centre[1]
+    if t <= 0.0:
+        return circular_column(x, y, h_in, h_out, r0, centre)
+    r = np.hypot(dx, dy)
+    h, q = radial.radial_dam_break(h_in, h_out, r0, radius, t, g, cells).at(r)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        along = np.where(r > 0.0, q / r, 0.0)
+    return h, along * dx, along * dy
 
 
 # -- a simple wave on a flat bottom (smooth until it breaks) ---------------------------------
