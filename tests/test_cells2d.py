@@ -27,7 +27,7 @@ from swebench.runner.run import run
 
 REG = load_registry()
 SCENES_2D = ("lake-immersed-2d", "lake-island-2d", "leveque-hump-2d", "goutal-tf-2d", "goutal-tfs-2d",
-             "goutal-sf-2d", "oblique-riemann-2d")
+             "goutal-sf-2d", "oblique-riemann-2d", "thacker-2d", "circular-dam-break-2d")
 FV = ("hydrostatic-upwind", "hydrostatic-reconstruction")
 FLUXES = sorted(REG.names("flux"))
 WALL = Boundary("wall")

@@ -190,7 +190,7 @@ def test_the_reference_at_4000_annuli_is_converged_and_untouched_near_its_wall()
                                         scenes2d.CIRCULAR_RADIUS, 0.1, G)
     beyond = reference.r > 0.75
     assert np.max(np.abs(reference.h[beyond] - 1.0)) <= 1e-12 and np.max(np.abs(reference.hu[beyond])) <= 1e-12
-    front = reference.r[np.argmax(reference.h < 1.0 + 1e-6)]
+    front = reference.r[np.nonzero(reference.h > 1.0 + 1e-6)[0].max()]
     assert 0.66 < front < 0.72 and reference.h[reference.r < 0.05].max() < 0.65  # the focused rarefaction
 
 
@@ -257,11 +257,14 @@ def test_the_circular_dam_break_converges_to_the_radial_reference(scheme):
 @pytest.mark.parametrize("scheme", ["hydrostatic-upwind", "hydrostatic-reconstruction"])
 def test_thacker_2d_converges_at_first_order_and_stays_positive(scheme):
     errors = []
-    for n in (25, 50, 100):
+    levels = (50, 100, 200)
+    for n in levels:
         result = run(RunConfig(scene="thacker-2d", scheme=scheme, n=n), REG)
         assert result.ok, result.reason
         assert np.min(result.fields.h) >= 0.0 and result.diagnostics["clamped_depths"] == 0
         assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
         errors.append(result.metrics["l1_h"])
-    rates = eoc([25, 50, 100], errors)
+    rates = eoc(levels, errors)
+    # Measured: hydrostatic upwind 1.62e-2, 7.23e-3, 3.33e-3 (EOC 1.16, 1.12); the hydrostatic
+    # reconstruction 6.42e-2, 3.58e-2, 1.90e-2 (0.84, 0.92; 0.65 from n = 25 to 50).
     assert np.all(rates[1:] >= 0.8), (errors, rates)

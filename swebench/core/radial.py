@@ -71,50 +71,47 @@ def column_averages(edges: np.ndarray, h_in: float, h_out: float, r0: float) -> 
 
 
 def _minmod(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.where(a * b > 0.0, np.sign(a) * np.minimum(np.abs(a), np.abs(b)), 0.0)
+    return np.where(a * b > 0.0, np.copysign(np.minimum(np.abs(a), np.abs(b)), a), 0.0)
 
 
-def _with_walls(values: np.ndarray, sign: float) -> np.ndarray:
-    """The cells with two ghosts at each end, mirrored (the axis r = 0 and the wall at R are
-    both reflective: h copied, h u reversed when ``sign`` is -1)."""
-    return np.concatenate([sign * values[1::-1], values, sign * values[:-3:-1]])
+#: The mirror of (h, h u) at a reflective end: h copied, h u reversed.
+_MIRROR = np.array([[1.0], [-1.0]])
 
 
-def _hll(h_l, m_l, h_r, m_r, g):
-    """The HLL flux of (h, h u) with Einfeldt's speeds (no dry states: h >= h_min > 0 here)."""
-    u_l, u_r = m_l / h_l, m_r / h_r
-    c_l, c_r = np.sqrt(g * h_l), np.sqrt(g * h_r)
-    s_l = np.minimum(u_l - c_l, u_r - c_r)
-    s_r = np.maximum(u_l + c_l, u_r + c_r)
-    f_l = (m_l, m_l * u_l + 0.5 * g * h_l * h_l)
-    f_r = (m_r, m_r * u_r + 0.5 * g * h_r * h_r)
-    out = []
-    for fl, fr, ul, ur in zip(f_l, f_r, (h_l, m_l), (h_r, m_r)):
-        middle = (s_r * fl - s_l * fr + s_l * s_r * (ur - ul)) / (s_r - s_l)
-        out.append(np.where(s_l >= 0.0, fl, np.where(s_r <= 0.0, fr, middle)))
-    return out
+def _with_walls(U: np.ndarray) -> np.ndarray:
+    """(h, h u) of the cells with two ghosts at each end: the axis r = 0 and the wall at R
+    are both reflective."""
+    return np.concatenate([_MIRROR * U[:, 1::-1], U, _MIRROR * U[:, :-3:-1]], axis=1)
 
 
-def radial_rate(h: np.ndarray, m: np.ndarray, r: np.ndarray, faces: np.ndarray, dr: float, g: float):
+def _flux(U: np.ndarray, u: np.ndarray, g: float) -> np.ndarray:
+    return np.stack([U[1], U[1] * u + 0.5 * g * U[0] * U[0]])
+
+
+def _hll(left: np.ndarray, right: np.ndarray, g: float) -> np.ndarray:
+    """The HLL flux of (h, h u) with Einfeldt's speeds (no dry states: h > 0 here). With the
+    speeds clipped to s_l <= 0 <= s_r, one formula gives the upwind flux of a supersonic face too."""
+    u_l, u_r = left[1] / left[0], right[1] / right[0]
+    c_l, c_r = np.sqrt(g * left[0]), np.sqrt(g * right[0])
+    s_l = np.minimum(np.minimum(u_l - c_l, u_r - c_r), 0.0)
+    s_r = np.maximum(np.maximum(u_l + c_l, u_r + c_r), 0.0)
+    return (s_r * _flux(left, u_l, g) - s_l * _flux(right, u_r, g) + s_l * s_r * (right - left)) / (s_r - s_l)
+
+
+def radial_rate(U: np.ndarray, r: np.ndarray, faces: np.ndarray, dr: float, g: float) -> np.ndarray:
     """d(h, h u)/dt of the semi-discrete scheme: MUSCL-minmod states at the faces, HLL fluxes
     times the face radius, the geometric source g h^2 / (2 r)."""
-    rates = []
-    hg, mg = _with_walls(h, 1.0), _with_walls(m, -1.0)
-    states = []
-    for values in (hg, mg):
-        slope = _minmod(values[1:-1] - values[:-2], values[2:] - values[1:-1])  # cells -1 .. n
-        centre = values[1:-1]
-        states.append((centre[:-1] + 0.5 * slope[:-1], centre[1:] - 0.5 * slope[1:]))  # faces 0 .. n
-    (h_l, h_r), (m_l, m_r) = states
-    f_h, f_m = _hll(h_l, m_l, h_r, m_r, g)
-    for flux, source in ((f_h, 0.0), (f_m, 0.5 * g * h * h / r)):
-        radial = faces * flux
-        rates.append(-(radial[1:] - radial[:-1]) / (r * dr) + source)
-    return rates
+    ghosts = _with_walls(U)
+    centre = ghosts[:, 1:-1]                                              # cells -1 .. n
+    slope = _minmod(centre - ghosts[:, :-2], ghosts[:, 2:] - centre)
+    flux = faces * _hll(centre[:, :-1] + 0.5 * slope[:, :-1], centre[:, 1:] - 0.5 * slope[:, 1:], g)  # faces 0 .. n
+    rate = -(flux[:, 1:] - flux[:, :-1]) / (r * dr)
+    rate[1] += 0.5 * g * U[0] * U[0] / r
+    return rate
 
 
-def time_step(h: np.ndarray, m: np.ndarray, dr: float, g: float, cfl: float) -> float:
-    return cfl * dr / float(np.max(np.abs(m / h) + np.sqrt(g * h)))
+def time_step(U: np.ndarray, dr: float, g: float, cfl: float) -> float:
+    return cfl * dr / float(np.max(np.abs(U[1] / U[0]) + np.sqrt(g * U[0])))
 
 
 def solve_radial_dam_break(h_in: float, h_out: float, r0: float, radius: float, t: float, g: float,
@@ -128,17 +125,15 @@ def solve_radial_dam_break(h_in: float, h_out: float, r0: float, radius: float, 
     dr = radius / cells
     faces = np.arange(cells + 1) * dr
     r = 0.5 * (faces[:-1] + faces[1:])
-    h = column_averages(faces, h_in, h_out, r0)
-    m = np.zeros(cells)
+    U = np.stack([column_averages(faces, h_in, h_out, r0), np.zeros(cells)])
     now, steps = 0.0, 0
     while now < t:
-        dt = min(time_step(h, m, dr, g, cfl), t - now)
-        k1 = radial_rate(h, m, r, faces, dr, g)
-        h1, m1 = h + dt * k1[0], m + dt * k1[1]
-        k2 = radial_rate(h1, m1, r, faces, dr, g)
-        h, m = 0.5 * (h + h1 + dt * k2[0]), 0.5 * (m + m1 + dt * k2[1])
+        dt = min(time_step(U, dr, g, cfl), t - now)
+        first = U + dt * radial_rate(U, r, faces, dr, g)
+        U = 0.5 * (U + first + dt * radial_rate(first, r, faces, dr, g))
         now = t if dt == t - now else now + dt
         steps += 1
+    h, m = U[0].copy(), U[1].copy()
     for array in (r, h, m):
         array.setflags(write=False)
     return RadialSolution(r=r, h=h, hu=m, t=float(t), dr=dr, steps=steps)
