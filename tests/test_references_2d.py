@@ -175,13 +175,16 @@ def self_convergence(levels, t=0.1):
 
 
 def test_the_radial_reference_converges_under_refinement():
-    # Shock-dominated: first order in L1 (0.92, 1.03 from 250 to 1000 annuli).
-    differences, rates = self_convergence([250, 500, 1000])
-    assert differences[-1] < 2e-4 and np.all(rates[1:] > 0.85), (differences, rates)
+    # Shock-dominated: first order in L1 (1.01, 0.92 from 125 to 500 annuli; the slow test
+    # below goes on to 4000).
+    differences, rates = self_convergence([125, 250, 500])
+    assert differences[-1] < 4e-4 and np.all(rates[1:] > 0.85), (differences, rates)
 
 
 @pytest.mark.slow
 def test_the_reference_at_4000_annuli_is_converged_and_untouched_near_its_wall():
+    # 1.7e-4, 8.6e-5, 4.5e-5 (EOC 1.02, 0.93): the 4000-annulus reference is ~5e-5 from the
+    # limit, 2 pi 5e-5 = 3e-4 in the 2D L1 norm, 1/70 of the 2D scheme's error at n = 400.
     differences, rates = self_convergence([1000, 2000, 4000])
     assert np.all(rates[1:] > 0.85) and differences[-1] < 6e-5, (differences, rates)
     # The shock is at r = 0.69 at t = 0.1: beyond r = 0.75 the water is still at rest (so the
