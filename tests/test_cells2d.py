@@ -65,7 +65,10 @@ def test_the_2d_scenes_are_registered_with_references():
     assert all(e.obj.dimension == 1 and e.obj.bottom is None for e in REG.entries("scene") if e.name not in SCENES_2D)
 
 
-@pytest.mark.parametrize("name", SCENES_2D)
+# The circular dam break's exact solution at t_end solves its radial reference (about 2 s of
+# CPU): slow; tests/test_references_2d.py checks it on a coarse reference by default.
+@pytest.mark.parametrize("name", [pytest.param(name, marks=pytest.mark.slow) if name == "circular-dam-break-2d"
+                                  else name for name in SCENES_2D])
 def test_the_2d_initial_states_and_exact_solutions_are_valid(name):
     scene = REG.get("scene", name).obj
     _, _, centres = cell_grid(scene.domain, 50)
