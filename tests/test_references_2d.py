@@ -8,18 +8,23 @@ annuli; the convergence studies' targets (EOCs, the 4000-annulus reference) are 
 
 from __future__ import annotations
 
+import io
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from swebench.analysis.convergence import eoc
+from swebench.cli.main import main
 from swebench.core import exact, radial
 from swebench.core.config import RunConfig
 from swebench.core.registry import load_registry
 from swebench.core.scene import cell_grid
 from swebench.runner.run import run
+from swebench.runner.study import load_study
 from swebench.plugins import scenes2d
 
 REG = load_registry()
@@ -271,3 +276,34 @@ def test_thacker_2d_converges_at_first_order_and_stays_positive(scheme):
     # Measured: hydrostatic upwind 1.62e-2, 7.23e-3, 3.33e-3 (EOC 1.16, 1.12); the hydrostatic
     # reconstruction 6.42e-2, 3.58e-2, 1.90e-2 (0.84, 0.92; 0.65 from n = 25 to 50).
     assert np.all(rates[1:] >= 0.8), (errors, rates)
+
+
+# -- the studies -------------------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("study, scene_name, levels", [("thacker_2d.toml", "thacker-2d", [25, 50, 100, 200]),
+                                                        ("circular_dam_break_2d.toml", "circular-dam-break-2d",
+                                                         [50, 100, 200, 400, 800])])
+def test_the_2d_reference_studies_sweep_n_for_both_fv_schemes(study, scene_name, levels):
+    loaded = load_study(ROOT / "studies" / study)
+    runs = {(c.scheme, c.n) for c in loaded.runs}
+    assert {c.scene for c in loaded.runs} == {scene_name} and {c.flux for c in loaded.runs} == {"hll"}
+    assert runs == {(s, n) for s in ("hydrostatic-upwind", "hydrostatic-reconstruction") for n in levels}
+    for config in loaded.runs:
+        if config.n == levels[0]:
+            config.resolve(REG)  # every name is valid (resolving checks the initial state on the n grid)
+    assert "sph-wb" in (ROOT / "studies" / study).read_text()  # the note for the 2D particle loop
+
+
+def test_the_converge_command_tabulates_a_2d_scene(tmp_path, capsys):
+    # Thacker's bowl for a fifth of a period on 10 and 20 cells: the table has the 2D case.
+    study = tmp_path / "small.toml"
+    study.write_text('name = "small"\n[defaults]\nscene = "thacker-2d"\nscheme = "hydrostatic-upwind"\n'
+                     't_end = 0.9\n[[sweep]]\nn = [10, 20]\n')
+    assert main(["converge", str(study), "-j", "1", "-q", "--no-store", "--format", "csv"]) == 0
+    table = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    l1_h = table[(table["variable"] == "h") & (table["norm"] == "l1")]
+    assert set(table["case"]) == {"thacker-2d"} and list(l1_h["n"]) == [10, 20]
+    assert l1_h["error"].iloc[1] < l1_h["error"].iloc[0] and np.isfinite(l1_h["eoc"].iloc[1])
