@@ -34,8 +34,8 @@ REF_GOUTAL = ("N. Goutal, F. Maurel (1997), Proceedings of the 2nd Workshop on D
 REF_THACKER = ("W. C. Thacker (1981), Some exact solutions to the nonlinear shallow-water wave equations, "
                "J. Fluid Mech. 107, 499-508; O. Delestre et al. (2013), SWASHES, Int. J. Numer. Meth. Fluids "
                "72, 269-300, section 4.2.2 (planar surface in a paraboloid)")
-REF_CIRCULAR = ("E. F. Toro (2001), Shock-Capturing Methods for Free-Surface Shallow Flows, Wiley, section 12.4 "
-                "(the circular dam break and the radial equations); reference: the radial equations solved by "
+REF_CIRCULAR = ("E. F. Toro (2001), Shock-Capturing Methods for Free-Surface Shallow Flows, Wiley (the circular "
+                "dam break and the radially symmetric equations as its 1D reference); reference: the radial equations solved by "
                 "second-order finite volumes on 4000 annuli (swebench.core.radial)")
 REF_OBLIQUE = ("J. J. Stoker (1957), Water Waves, Interscience, along the normal of the dam (rotational "
                "invariance of the shallow-water equations); O. Delestre et al. (2013), SWASHES, section 4.1.1")

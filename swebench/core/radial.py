@@ -19,8 +19,8 @@ g h^2 / 2 (r_{i+1/2} - r_{i-1/2}) / (r_i dr) for a constant h, so still water st
 
 References
 ----------
-E. F. Toro (2001). Shock-Capturing Methods for Free-Surface Shallow Flows. Wiley, sections
-    10.2 (HLL) and 12.4 (the cylindrical dam break and its radial equations).
+E. F. Toro (2001). Shock-Capturing Methods for Free-Surface Shallow Flows. Wiley (the HLL
+    solver; the circular dam break and the radially symmetric equations as its 1D reference).
 B. Einfeldt (1988). On Godunov-type methods for gas dynamics. SIAM J. Numer. Anal. 25(2),
     294-318.
 """
