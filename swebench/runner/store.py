@@ -5,12 +5,15 @@ One folder per run, ``<root>/<key>/``:
 - ``config.json``: the run's description (resolved configuration, the plugins' origins and
   sources, the versions): enough to rerun it; ``<key>`` is its hash;
 - ``result.json``: the study row, its columns in table order;
-- ``fields.npz``: the final fields (x, h, q, z, volume), when they were asked for;
+- ``fields.npz``: the final fields (x, h, q, z, volume), when they were asked for, and
+  beside it the same fields for other tools (:mod:`swebench.runner.field_files`):
+  ``fields.nc`` (netCDF, for cells and 1D runs) or ``fields.vtu`` (VTK, for 2D particles);
 - ``manifest.json``: the store schema the run was written with (:data:`SCHEMA`) and the
   sha256 of every other file of the folder.
 
 A run counts as stored only if its folder passes :meth:`ResultStore.problem`: a manifest of
-this schema, every file it lists present with that checksum, a ``config.json`` that hashes
+this schema, every file it lists present with that checksum (``fields.npz`` with its
+``fields.nc`` or ``fields.vtu``), a ``config.json`` that hashes
 to the folder's key and a ``result.json`` that is a complete row (every configuration and
 outcome column). Anything else (an edited number, a truncated or garbage file, a folder in
 place of a file, a file in place of the folder) is computed again, with one warning on the
@@ -45,6 +48,7 @@ from swebench.core.version import __version__
 from swebench.core.config import PLUGIN_KEYS, RunConfig
 from swebench.core.errors import ConfigError
 from swebench.core.result import RunResult
+from swebench.runner.field_files import NETCDF, VTU, field_files
 
 PACKAGE = Path(__file__).parents[1]  # the swebench package: every layer
 # Keys that name a run without changing what it computes.
@@ -52,7 +56,7 @@ NOT_HASHED = ("label", "save_fields")
 # 1: config.json and result.json only (nothing to check them against); 2: with manifest.json.
 SCHEMA = 2
 MANIFEST = "manifest.json"
-FILES = ("config.json", "fields.npz", "result.json")
+FILES = ("config.json", "fields.npz", NETCDF, VTU, "result.json")
 # The columns every row has, in table order: the configuration, then the outcome.
 ROW_KEYS = tuple(RunResult(config=dict.fromkeys(RunConfig.keys()), status="ok").record())
 LOG = logging.getLogger("swebench.store")
@@ -174,6 +178,8 @@ class ResultStore:
             sums = {"config.json": _write_file(new / "config.json", _json_bytes(description, sort_keys=True))}
             if fields is not None:
                 sums["fields.npz"] = _write_file(new / "fields.npz", _npz_bytes(fields))
+                for name, data in field_files(fields, _file_attributes(row, key)).items():
+                    sums[name] = _write_file(new / name, data)
             sums["result.json"] = _write_file(new / "result.json", _json_bytes(row))
             _write_file(new / MANIFEST, _json_bytes({"schema": SCHEMA, "sha256": sums}, sort_keys=True))
             _put_in_place(new, self.folder(key))
@@ -195,6 +201,8 @@ class ResultStore:
         if (not isinstance(listed, dict) or not {"config.json", "result.json"} <= set(listed)
                 or not set(listed) <= set(FILES)):
             raise _Untrusted(f"{MANIFEST} does not list config.json and result.json (and only {', '.join(FILES)})")
+        if "fields.npz" in listed and len({NETCDF, VTU} & set(listed)) != 1:
+            raise _Untrusted(f"fields.npz is stored without exactly one of {NETCDF}, {VTU} beside it")
         for name, digest in listed.items():
             if hashlib.sha256(_read_bytes(folder / name)).hexdigest() != digest:
                 raise _Untrusted(f"{name} does not match its checksum (it changed after it was stored)")
@@ -279,6 +287,12 @@ def _write_file(path: Path, data: bytes) -> str:
 
 def _json_bytes(data, sort_keys: bool = False) -> bytes:
     return json.dumps(data, indent=2, sort_keys=sort_keys, default=_jsonable).encode()
+
+
+def _file_attributes(row: dict, key: str) -> dict:
+    """What the netCDF and VTK files say about their run: scene, scheme, time, label, key."""
+    return {"scene": row.get("scene"), "scheme": row.get("scheme"), "t": row.get("t_reached"),
+            "label": row.get("label"), "run_key": key}
 
 
 def _npz_bytes(arrays: dict) -> bytes:
