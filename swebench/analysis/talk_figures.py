@@ -1,6 +1,6 @@
 """The talk's figures, reproducible from the command line (``swebench figures``).
 
-Five figures, each saved as PNG and PDF under an output folder (default ``figures/talk/``):
+Six figures, each saved as PNG and PDF under an output folder (default ``figures/talk/``):
 
 - ``free_surface``: h + Z and Z on TF, TFS, SF (N = 200, t_end = 600 s, stopped at the steady
   state), both schemes, with the exact free surface.
@@ -13,6 +13,8 @@ Five figures, each saved as PNG and PDF under an output folder (default ``figure
   the smoothed dam-break profile f = g h²/2, h = 3 + 2 tanh((0.5 - x)/0.05), against f'.
 - ``spurious_velocity``: u = q/h over the immersed bump after 20 s, pointwise against
   well-balanced sources, both schemes.
+- ``lake_at_rest_2d``: the same comparison in 2D, LeVeque's pulse over a hump
+  (``leveque-hump-2d``) at four times (:func:`swebench.analysis.fields2d.figure_lake_at_rest_2d`).
 
 :func:`make_figures` draws them; :func:`configure_parser` and :func:`cmd_figures` are the
 command. The operators (:func:`raw_derivative`, :func:`weak_derivative`,
@@ -331,12 +333,14 @@ def figure_sph_operators(registry, out_dir, n=100, h_ratio=1.5, jitter=0.3, seed
 
 # -- all of them -------------------------------------------------------------------------------
 
-FIGURES = ("free_surface", "discharge", "lake_at_rest", "sph_operators", "spurious_velocity")
+FIGURES = ("free_surface", "discharge", "lake_at_rest", "sph_operators", "spurious_velocity", "lake_at_rest_2d")
+SCHEME_2D = "hydrostatic-upwind"
 
 
-def make_figures(registry, out_dir=DEFAULT_OUT, which=None) -> list[Path]:
+def make_figures(registry, out_dir=DEFAULT_OUT, which=None, scheme_2d=SCHEME_2D) -> list[Path]:
     """Draw the figures named in ``which`` (default: all of :data:`FIGURES`) into ``out_dir``;
-    return the written paths (PNG and PDF of each)."""
+    return the written paths (PNG and PDF of each). ``lake_at_rest_2d`` (swebench.analysis.
+    fields2d) runs the scheme ``scheme_2d``."""
     which = list(FIGURES if not which else which)
     unknown = [w for w in which if w not in FIGURES]
     if unknown:
@@ -357,6 +361,10 @@ def make_figures(registry, out_dir=DEFAULT_OUT, which=None) -> list[Path]:
             paths += figure_sph_operators(registry, out_dir)
         elif name == "spurious_velocity":
             paths += figure_spurious_velocity(registry, out_dir)
+        elif name == "lake_at_rest_2d":
+            from swebench.analysis.fields2d import figure_lake_at_rest_2d
+
+            paths += figure_lake_at_rest_2d(registry, out_dir, scheme=scheme_2d)[0]
     return paths
 
 
@@ -366,6 +374,9 @@ def configure_parser(p) -> None:
                    help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--only", action="append", choices=FIGURES, metavar="NAME", default=None,
                    help=f"draw only this figure (repeatable): {', '.join(FIGURES)}")
+    p.add_argument("--scheme", default=SCHEME_2D, metavar="SCHEME",
+                   help=f"the scheme of lake_at_rest_2d, with its well-balanced and pointwise sources "
+                        f"(default {SCHEME_2D}; sph-wb once it runs in 2D)")
     p.set_defaults(func=cmd_figures)
 
 
@@ -374,6 +385,7 @@ def cmd_figures(args) -> int:
     from swebench.core.registry import load_registry
 
     registry = load_registry(plugins=getattr(args, "plugin", []) or [])
-    for path in make_figures(registry, getattr(args, "out", DEFAULT_OUT), getattr(args, "only", None)):
+    for path in make_figures(registry, getattr(args, "out", DEFAULT_OUT), getattr(args, "only", None),
+                             scheme_2d=getattr(args, "scheme", SCHEME_2D)):
         print(path)
     return 0

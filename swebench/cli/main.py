@@ -86,6 +86,8 @@ COMMANDS = (
     ("stability", "bisect the largest stable CFL of every combination of a study and print the map",
      "swebench.analysis.stability"),
     ("figures", "draw the talk's figures (PNG and PDF)", "swebench.analysis.talk_figures"),
+    ("plot", "draw a 2D run (stored, or run now): free surface, speed, a 1D cut against the exact solution",
+     "swebench.analysis.fields2d"),
     ("check", "run the conformance battery on one plugin and print its report", "swebench.kit.checks"),
     ("converge", "run a convergence study and print its table (error and EOC per norm, a mean row)",
      "swebench.analysis.convergence"),
