@@ -376,7 +376,7 @@ def cmd_plot(args) -> int:
         if args.scheme or args.n or args.t_end or args.set:
             raise ConfigError("plot: --scheme, -n, --t-end and --set go with --scene, not with a stored run")
         config, fields, t = stored_run(args.run)
-        written = []
+        written = {}
     else:
         config, fields, t, written = _new_run(args, registry)
     scene = registry.get("scene", config["scene"]).obj
