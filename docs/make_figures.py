@@ -2,6 +2,7 @@
 
     python docs/make_figures.py            # all of them (about 10 min on 2 cores)
     python docs/make_figures.py talk       # only the talk's figures (seconds)
+    python docs/make_figures.py talk2d     # the 2D lake at rest (LeVeque's pulse)
 
 Each figure is drawn by the documented command (full-size PNG and PDF under figures/, the
 runs under results/), then copied here as a palette PNG of at most 64 colours (scaled down when large).
@@ -21,6 +22,8 @@ JOBS = {
     "talk": (["figures", "--out", "figures/talk"],
              ["figures/talk/free_surface.png", "figures/talk/discharge.png", "figures/talk/lake_at_rest.png",
               "figures/talk/sph_operators.png", "figures/talk/spurious_velocity.png"]),
+    "talk2d": (["figures", "--only", "lake_at_rest_2d", "--out", "figures/talk"],
+               ["figures/talk/lake_at_rest_2d.png"]),
     "stability": (["stability", "studies/stability.toml", "--plot", "figures/stability/stability_map"],
                   ["figures/stability/stability_map.png"]),
     "convergence": (["converge", "studies/convergence.toml", "--plot", "figures/convergence/convergence"],

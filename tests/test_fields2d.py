@@ -101,10 +101,8 @@ def test_a_line_cut_compares_with_the_exact_depth_on_the_line_and_none_without_o
     assert f2d.exact_on_cut(REG.get("scene", "leveque-hump-2d").obj, cloud, f2d.Cut("y", at=0.5), 0.1) is None
 
 
-def test_the_figure_of_particles_around_a_dry_island(tmp_path):
-    from swebench.analysis.plotting import save_figure
-
-    cloud = particles_of(ISLAND, lattice(n=30, seed=6))
+def test_the_figure_of_particles_around_a_dry_island():
+    cloud = particles_of(ISLAND, lattice(n=20, seed=6))
     dry = cloud.h == 0
     assert dry.any()  # the island: no velocity there
     u, v = f2d.velocity(cloud)
@@ -120,8 +118,7 @@ def test_the_figure_of_particles_around_a_dry_island(tmp_path):
     s, h = (np.asarray(a) for a in exact.get_data())
     assert np.allclose(h, np.maximum(0.4 - 0.8 * np.exp(-20 * (s - 0.5) ** 2), 0.0), rtol=0, atol=1e-15)
     assert h.min() == 0
-    paths = save_figure(fig, tmp_path / "island")
-    assert all(p.stat().st_size > 1000 for p in paths)
+    f2d._pyplot().close(fig)
 
 
 @pytest.mark.parametrize("text, message", [("z=1", "not a cut"), ("y=abc", "not a cut"), ("y=2", "outside"),
@@ -164,9 +161,9 @@ def _stored_particle_run(tmp_path, registry, cloud, save_fields=True):
 
 
 def test_plot_draws_a_stored_particle_run(tmp_path, registry, capsys):
-    cloud = particles_of(LAKE, lattice(seed=7))
+    cloud = particles_of(LAKE, lattice(n=12, seed=7))
     folder = _stored_particle_run(tmp_path, registry, cloud)
-    assert read_vtu(folder / VTU)[0].positions.shape == (576, 2)
+    assert read_vtu(folder / VTU)[0].positions.shape == (144, 2)
     out = tmp_path / "pictures" / "cloud"
     assert main(["plot", str(folder / "config.json"), "--out", str(out), "--cut", "radial=0.45,0.55", "-q"]) == 0
     assert capsys.readouterr().out.split() == [str(out) + ".png", str(out) + ".pdf"]

@@ -131,12 +131,12 @@ def parse_cut(text: str, domain) -> Cut | None:
             at = float(value)
             axis = 0 if kind == "x" else 1
             if not domain.lower[axis] <= at <= domain.upper[axis]:
-                raise ConfigError(f"--cut {text}: {kind} = {at:g} is outside the domain "
+                raise ConfigError(f"plot: --cut {text}: {kind} = {at:g} is outside the domain "
                                   f"[{domain.lower[axis]:g}, {domain.upper[axis]:g}]")
             return Cut(kind, at=at)
     except ValueError:
         pass
-    raise ConfigError(f"--cut {text!r} is not a cut; allowed: {allowed}")
+    raise ConfigError(f"plot: --cut {text!r} is not a cut; allowed: {allowed}")
 
 
 def cut_points(fields, cut: Cut) -> tuple[np.ndarray, np.ndarray]:

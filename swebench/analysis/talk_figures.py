@@ -1,6 +1,7 @@
 """The talk's figures, reproducible from the command line (``swebench figures``).
 
-Six figures, each saved as PNG and PDF under an output folder (default ``figures/talk/``):
+Five figures by default and a sixth on request (``--only lake_at_rest_2d``), each saved as PNG
+and PDF under an output folder (default ``figures/talk/``):
 
 - ``free_surface``: h + Z and Z on TF, TFS, SF (N = 200, t_end = 600 s, stopped at the steady
   state), both schemes, with the exact free surface.
@@ -333,15 +334,18 @@ def figure_sph_operators(registry, out_dir, n=100, h_ratio=1.5, jitter=0.3, seed
 
 # -- all of them -------------------------------------------------------------------------------
 
-FIGURES = ("free_surface", "discharge", "lake_at_rest", "sph_operators", "spurious_velocity", "lake_at_rest_2d")
+#: Drawn by default (the 1D ones, a few seconds).
+DEFAULT_FIGURES = ("free_surface", "discharge", "lake_at_rest", "sph_operators", "spurious_velocity")
+#: Drawn when asked for with --only: the 2D one runs 8 runs of 200 x 100 cells.
+FIGURES = DEFAULT_FIGURES + ("lake_at_rest_2d",)
 SCHEME_2D = "hydrostatic-upwind"
 
 
 def make_figures(registry, out_dir=DEFAULT_OUT, which=None, scheme_2d=SCHEME_2D) -> list[Path]:
-    """Draw the figures named in ``which`` (default: all of :data:`FIGURES`) into ``out_dir``;
+    """Draw the figures named in ``which`` (default: :data:`DEFAULT_FIGURES`) into ``out_dir``;
     return the written paths (PNG and PDF of each). ``lake_at_rest_2d`` (swebench.analysis.
     fields2d) runs the scheme ``scheme_2d``."""
-    which = list(FIGURES if not which else which)
+    which = list(DEFAULT_FIGURES if not which else which)
     unknown = [w for w in which if w not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure {unknown[0]!r}; figures: {', '.join(FIGURES)}")
@@ -373,7 +377,8 @@ def configure_parser(p) -> None:
     p.add_argument("--out", default=str(DEFAULT_OUT), metavar="DIR",
                    help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--only", action="append", choices=FIGURES, metavar="NAME", default=None,
-                   help=f"draw only this figure (repeatable): {', '.join(FIGURES)}")
+                   help=f"draw only this figure (repeatable): {', '.join(FIGURES)} (the last only when "
+                        "named: the others are the default)")
     p.add_argument("--scheme", default=SCHEME_2D, metavar="SCHEME",
                    help=f"the scheme of lake_at_rest_2d, with its well-balanced and pointwise sources "
                         f"(default {SCHEME_2D}; sph-wb once it runs in 2D)")

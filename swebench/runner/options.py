@@ -62,7 +62,8 @@ def add_run_options(p, stored: str = "runs are stored in <results>/<study>/runs/
     add_jobs_option(p, jobs, jobs_help)
     add_store_options(p, stored)
     p.add_argument("--save-fields", action="store_true",
-                   help="also store each run's final fields (x, h, q, z, volume) as fields.npz")
+                   help="also store each run's final fields (x, h, q, z, volume) as fields.npz, "
+                        "with fields.nc (netCDF: cells, 1D) or fields.vtu (VTK: 2D particles) beside it")
     add_quiet_option(p)
     p.add_argument("--executor", choices=("processes", "serial", "dask"), default="processes",
                    help="where runs go: local processes (default), this process, or a Dask cluster")
