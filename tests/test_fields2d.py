@@ -196,6 +196,28 @@ def test_the_2d_lake_at_rest_figure_names_the_schemes_it_can_compare(tmp_path):
         make_figures(REG, tmp_path, ["lake_at_rest_2d"], scheme_2d="hydrostatic-reconstruction")
 
 
+def test_the_2d_lake_at_rest_figure_takes_its_scheme_from_the_command_line(tmp_path, capsys):
+    argv = ["figures", "--only", "lake_at_rest_2d", "--scheme", "hydrostatic-reconstruction", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "'hydrostatic-reconstruction' has no pointwise source" in capsys.readouterr().err
+    assert main([*argv[:4], "sph-wb", *argv[5:]]) == 2  # 1D for now: refused before anything runs
+    assert "runs in dimension 1 only" in capsys.readouterr().err
+
+
+def test_the_still_lake_ahead_of_the_pulse_is_one_stencil_reach_per_step_away():
+    from swebench.core.result import RunResult
+
+    cells = cell_fields(n=20)  # dx = 0.1
+    result = RunResult(config={"n": 20, "kernel": None}, status="ok", cost={"steps": 4}, fields=cells)
+    assert f2d.undisturbed_from(result, REG) == pytest.approx(0.15 + 4 * 0.1)
+    cloud = particles_of(LAKE, lattice(n=25))  # spacing 0.04, cubic spline (support 2) at h = 1.5 spacings
+    result = RunResult(config={"n": 25, "kernel": "cubic-spline", "h_ratio": 1.5}, status="ok", cost={"steps": 3},
+                       fields=cloud)
+    assert f2d.undisturbed_from(result, REG) == pytest.approx(0.15 + 3 * 2 * 1.5 * 0.04)
+    result.cost["steps"] = 100  # the pulse may have reached every point: nothing to measure
+    assert np.isnan(f2d.still_water_error(result, REG))
+
+
 @pytest.mark.slow  # compiles the 2D loop with the pointwise source (about 5 s cold)
 def test_the_2d_lake_at_rest_figure_shows_still_water_only_with_the_well_balanced_source(tmp_path):
     paths, claim = f2d.figure_lake_at_rest_2d(REG, tmp_path, n=50, times=(0.12, 0.24))
