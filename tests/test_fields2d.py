@@ -61,6 +61,16 @@ def test_cells_are_drawn_on_their_cells_and_particles_on_triangles():
     assert np.allclose(f2d.cell_edges(xs), np.linspace(0, 2, 9)) and np.allclose(f2d.cell_edges(ys), np.linspace(0, 1, 5))
     cloud = particles_of(LAKE, lattice())
     assert isinstance(f2d.draw_values(ax, cloud, cloud.h), TriMesh)
+    # Dry points (NaN, as free_surface gives them) are left blank: masked cells, no triangle.
+    dry = cells.h.copy()
+    dry[[3, 10]] = np.nan
+    masked = np.ma.getmaskarray(f2d.draw_values(ax, cells, dry).get_array()).reshape(4, 8).T.ravel()
+    assert np.flatnonzero(masked).tolist() == [3, 10]
+    dry = cloud.h.copy()
+    dry[0] = np.nan
+    with_hole, values = f2d.drawn_triangles(cloud, dry)
+    assert with_hole.mask[np.any(with_hole.triangles == 0, axis=1)].all() and not with_hole.mask.all()
+    assert np.isfinite(values).all() and np.array_equal(values[1:], cloud.h[1:])
 
 
 def test_triangles_do_not_bridge_a_hole():
@@ -104,7 +114,7 @@ def test_a_line_cut_compares_with_the_exact_depth_on_the_line_and_none_without_o
 def test_the_figure_of_particles_around_a_dry_island():
     cloud = particles_of(ISLAND, lattice(n=20, seed=6))
     dry = cloud.h == 0
-    assert dry.any()  # the island: no velocity there
+    assert dry.any() and np.isnan(f2d.free_surface(cloud)[dry]).all()  # the island: no surface, no velocity
     u, v = f2d.velocity(cloud)
     assert np.isnan(u[dry]).all() and np.isfinite(u[~dry]).all()
     cut = f2d.parse_cut("y=0.45", ISLAND.domain)

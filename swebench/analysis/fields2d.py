@@ -68,12 +68,18 @@ def draw_values(ax, fields, values, **style):
         xs, ys = axes
         grid = np.asarray(values, dtype=float).reshape(xs.size, ys.size).T
         return ax.pcolormesh(cell_edges(xs), cell_edges(ys), np.ma.masked_invalid(grid), **style)
+    return ax.tripcolor(*drawn_triangles(fields, values), shading="gouraud", **style)
+
+
+def drawn_triangles(fields, values):
+    """(triangulation, values) that tripcolor draws: :func:`triangles` without those with a
+    corner where ``values`` is NaN (a dry point), the NaNs set to 0 (they are not drawn)."""
     triangulation = triangles(fields)
     values = np.asarray(values, dtype=float)
-    if np.isnan(values).any():  # a triangle with a dry corner is not drawn
+    if np.isnan(values).any():
         triangulation.set_mask(triangulation.mask | np.isnan(values)[triangulation.triangles].any(axis=1))
         values = np.nan_to_num(values)
-    return ax.tripcolor(triangulation, values, shading="gouraud", **style)
+    return triangulation, values
 
 
 def triangles(fields):
@@ -88,6 +94,11 @@ def triangles(fields):
                       for a, b in ((0, 1), (1, 2), (2, 0))])
     triangulation.set_mask(edges.max(axis=0) > LONGEST_EDGE * spacing(fields))
     return triangulation
+
+
+def free_surface(fields) -> np.ndarray:
+    """h + Z, NaN where the depth is below DRY_DEPTH (a dry cell has no free surface)."""
+    return np.where(fields.h > DRY_DEPTH, fields.h + fields.z, np.nan)
 
 
 def velocity(fields) -> tuple[np.ndarray, np.ndarray]:
@@ -188,10 +199,10 @@ def figure_fields(fields, scene=None, t: float = 0.0, title: str = "", cut: Cut 
     plt = _pyplot()
     panels = 3 if cut is not None else 2
     fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 4.4), constrained_layout=True)
-    surface = draw_values(axes[0], fields, fields.h + fields.z, cmap="viridis")
+    surface = draw_values(axes[0], fields, free_surface(fields), cmap="viridis")
     fig.colorbar(surface, ax=axes[0], label="h + Z (m)")
     _topography_contours(axes[0], fields)
-    axes[0].set_title("free surface h + Z, contours of Z", fontsize=9)
+    axes[0].set_title("free surface h + Z (blank where dry), contours of Z", fontsize=9)
     u, v = velocity(fields)
     speed = draw_values(axes[1], fields, np.hypot(u, v), cmap="magma")
     fig.colorbar(speed, ax=axes[1], label="|u| (m/s)")
