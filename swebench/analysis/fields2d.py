@@ -16,6 +16,7 @@ perturbation at a few times, with a well-balanced and a pointwise source.
 
 from __future__ import annotations
 
+import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -431,7 +432,7 @@ def _new_run(args, registry):
     if result.fields is None:
         raise ConfigError(f"plot: the run left no fields: {result.reason}")
     if not result.ok:
-        print(f"swebench: the run failed ({result.reason}); drawing its last fields")
+        print(f"swebench: the run failed ({result.reason}); drawing its last fields", file=sys.stderr)
     attributes = {"scene": config.scene, "scheme": config.scheme, "t": result.t_reached, "label": config.label}
     return result.config, result.fields, result.t_reached, field_files(result.fields.saved(), attributes)
 
