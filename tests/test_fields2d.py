@@ -199,6 +199,23 @@ def test_plot_runs_a_2d_run_and_writes_its_netcdf_beside_the_picture(tmp_path, c
     assert fields.positions.shape == (64, 2) and np.max(np.abs(fields.h + fields.z - 0.5)) <= 1e-15
 
 
+def test_plot_draws_the_last_fields_of_a_failed_run_and_says_so(tmp_path, capsys, monkeypatch):
+    from swebench.core.result import RunResult
+
+    def fails(config, registry):
+        return RunResult(config=config.resolve(registry).as_dict(), status="failed", t_reached=0.25,
+                         reason="negative depth at (x, y) = (0.5, 0.5)", fields=cell_fields())
+
+    monkeypatch.setattr(f2d, "run", fails)
+    out = tmp_path / "failed"
+    assert main(["plot", "--scene", "leveque-hump-2d", "--scheme", "hydrostatic-upwind", "-n", "8", "--out",
+                 str(out), "-q"]) == 0
+    printed = capsys.readouterr()
+    assert printed.out.split() == [f"{out}.png", f"{out}.pdf", f"{out}.nc"]
+    assert "the run failed (negative depth at (x, y) = (0.5, 0.5))" in printed.err
+    assert read_netcdf(f"{out}.nc")[1]["t"] == 0.25
+
+
 # -- the 2D lake at rest -------------------------------------------------------------------------
 
 def test_the_2d_lake_at_rest_figure_names_the_schemes_it_can_compare(tmp_path):
