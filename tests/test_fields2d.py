@@ -241,6 +241,8 @@ def test_the_still_lake_ahead_of_the_pulse_is_one_stencil_reach_per_step_away():
     result = RunResult(config={"n": 25, "kernel": "cubic-spline", "h_ratio": 1.5}, status="ok", cost={"steps": 3},
                        fields=cloud)
     assert f2d.undisturbed_from(result, REG) == pytest.approx(0.15 + 3 * 2 * 1.5 * 0.04)
+    result.config.update(integrator="ssp-rk3", reconstruction="mc")  # 3 stages, slopes from 2 neighbours
+    assert f2d.undisturbed_from(result, REG) == pytest.approx(0.15 + 3 * 3 * 2 * 2 * 1.5 * 0.04)
     result.cost["steps"] = 100  # the pulse may have reached every point: nothing to measure
     assert np.isnan(f2d.still_water_error(result, REG))
 

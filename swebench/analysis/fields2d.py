@@ -36,7 +36,6 @@ DRY_DEPTH = 1e-10
 LONGEST_EDGE = 2.5
 #: Arrows of --quiver along the longest side.
 ARROWS = 24
-CUT_KINDS = ("y", "x", "radial")
 
 
 # -- what is drawn -------------------------------------------------------------------------------
@@ -284,14 +283,16 @@ SOURCES = {"hydrostatic-upwind": ("berthon-foucher", "pointwise-fv"), "sph-wb": 
 def undisturbed_from(result, registry) -> float:
     """Where the water is still at rest ahead of LeVeque's pulse after ``result``'s steps in
     any scheme that is exactly at rest there: nothing beyond the pulse's end plus one
-    stencil reach per step can have moved (one cell for cells, the kernel's support for
-    particles)."""
+    stencil reach per stage can have moved (one cell for cells, two with a reconstruction's
+    slopes, the kernel's support for particles; the integrator's stages per step)."""
     c = result.config
-    dx = spacing(result.fields)
-    reach = dx
+    reach = spacing(result.fields)
     if c.get("kernel"):
-        reach = registry.get("kernel", c["kernel"]).obj.support * (c.get("h_ratio") or 1.0) * dx
-    return LEVEQUE_PULSE_END + result.cost["steps"] * reach
+        reach *= registry.get("kernel", c["kernel"]).obj.support * (c.get("h_ratio") or 1.0)
+    if (c.get("reconstruction") or "none") != "none":
+        reach *= 2
+    stages = len(registry.get("integrator", c.get("integrator") or "euler").obj.alpha)
+    return LEVEQUE_PULSE_END + result.cost["steps"] * stages * reach
 
 
 def lake_at_rest_2d_runs(registry, scheme: str = "hydrostatic-upwind", n: int = 100, times=LEVEQUE_TIMES) -> dict:
