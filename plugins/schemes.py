@@ -97,20 +97,22 @@ FWAVE_REFERENCE = ("Bale, LeVeque, Mitran & Rossmanith (2002) SIAM J. Sci. Compu
 def swebench_register(registry):
     registry.add_scheme(SPH_WB, reference=("the talk 'A conservative well-balanced hybrid SPH scheme for the "
                                            "shallow-water model'; Vila (1999) M3AS 9(2) 161-209"),
-                        positive_with="positive flux and upwind pair average", order=1)
+                        positive_with="positive flux and upwind pair average", order=1, threads=True)
     registry.add_scheme(HYDROSTATIC_UPWIND, reference=("Berthon & Foucher (2012) J. Comput. Phys. 231(15) "
                                                        "4993-5015"), positive_with="positive flux", order=1,
-                        dimensions=(1, 2))
+                        dimensions=(1, 2), threads=True)
     registry.add_scheme(HYDROSTATIC_RECONSTRUCTION,
                         reference=("Audusse, Bouchut, Bristeau, Klein & Perthame (2004) SIAM J. Sci. Comput. "
                                    "25(6) 2050-2065"), positive_with="positive flux", order=1,
-                        well_balanced=True, dimensions=(1, 2))
+                        well_balanced=True, dimensions=(1, 2), threads=True)
     registry.add_scheme(FWAVE, reference=FWAVE_REFERENCE, positive_with="hydrostatic fallback at dry faces", order=1,
                         well_balanced=True)
     registry.add_scheme(FWAVE_BERNOULLI, reference=(FWAVE_REFERENCE + "; Noelle, Xing & Shu (2007) J. Comput. Phys. "
                                                     "226(1) 29-58 (the equilibrium variables)"),
                         positive_with="hydrostatic fallback at dry faces", order=1, well_balanced=True)
     registry.add_scheme(SPH_FWAVE, reference=SPH_FWAVE_REFERENCE, order=1,
-                        positive_with="hydrostatic fallback at pairs that could empty a side", well_balanced=True)
+                        positive_with="hydrostatic fallback at pairs that could empty a side", well_balanced=True,
+                        threads=True)
     registry.add_scheme(SPH_FWAVE_BERNOULLI, reference=SPH_FWAVE_REFERENCE, order=1,
-                        positive_with="hydrostatic fallback at pairs that could empty a side", well_balanced=True)
+                        positive_with="hydrostatic fallback at pairs that could empty a side", well_balanced=True,
+                        threads=True)

@@ -9,6 +9,7 @@ naming the key and the allowed values.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import asdict, dataclass, fields, replace
 
 from swebench.core.errors import ConfigError
@@ -53,6 +54,9 @@ class RunConfig:
     reconstruction: str | None = None
     seed: int = 0
     compiled: bool = True
+    # Threads of the run's time loop (docs/architecture.md, "Threads"): 1 compiles the serial
+    # loop; more compiles the threaded one, for schemes registered with threads=True.
+    threads: int = 1
     max_steps: int = 50_000_000
     # Halving dt on a negative depth changes the scheme: opt-in (None: no limit).
     max_dt_halvings: int | None = 0
@@ -111,6 +115,8 @@ class RunConfig:
             bad("steps", "a positive integer (run exactly this many steps, ignoring t_end)")
         if not _is_number(self.datum):
             bad("datum", "a finite number (added to the topography, the initial depth kept)")
+        if not isinstance(self.threads, int) or isinstance(self.threads, bool) or self.threads < 1:
+            bad("threads", "a positive integer (the threads of the run's time loop; 1: the serial loop)")
         if not isinstance(self.max_steps, int) or self.max_steps <= 0:
             bad("max_steps", "a positive integer")
         if self.max_dt_halvings is not None and (not isinstance(self.max_dt_halvings, int)
@@ -135,6 +141,7 @@ class RunConfig:
         scheme = registry.get("scheme", self.scheme, where).obj
         scene = registry.get("scene", self.scene, where).obj
         _check_dimension(registry, self.scheme, scene, where)
+        _check_threads(registry, self.scheme, self.threads, where)
         values = {}
         if scheme.discretisation == "cells":
             given = [k for k in PARTICLE_KEYS if getattr(self, k) is not None]
@@ -200,6 +207,21 @@ def _check_role(entry, key, scheme, where):
     if key == "source" and props["discretisation"] != scheme.discretisation:
         raise ConfigError(f"{where}: source = {entry.name!r} is written for {props['discretisation']}, "
                           f"but scheme {scheme.name!r} works on {scheme.discretisation}")
+
+
+def _check_threads(registry, scheme_name, threads, where):
+    """More than one thread only for a scheme whose loops take them (registry property
+    ``threads``), and no more threads than the machine has cores."""
+    if threads == 1:
+        return
+    if not registry.get("scheme", scheme_name).properties.get("threads", False):
+        able = sorted(e.name for e in registry.entries("scheme") if e.properties.get("threads", False))
+        raise ConfigError(f"{where}: threads = {threads}, but scheme {scheme_name!r} runs on one thread; "
+                          f"use threads = 1, or one of the threaded schemes: {', '.join(able) or 'none'}")
+    cores = os.cpu_count() or 1
+    if threads > cores:
+        raise ConfigError(f"{where}: threads = {threads} is more than the {cores} cores of this machine; "
+                          f"threads must be between 1 and {cores}")
 
 
 def _check_dimension(registry, scheme_name, scene, where):

@@ -1,6 +1,9 @@
 # Template shared by the compiled loops (see codegen.py): boundaries and primitive variables.
 # Names bound by the generated header: njit, flux, pair_average, [xbar_average], source,
 # and the flags HX_VARIABLES (fluxes on W = (H, Hu) with X weights) and DRY (dry states occur).
+# PARALLEL (compile-time, every generated module; docs/architecture.md, "Threads"): the loops
+# that opt in are compiled with parallel=PARALLEL and iterate with prange, which the header
+# binds to range without PARALLEL, so that a one-thread run compiles the serial loop.
 
 # Boundary kinds, in the order of swebench.core.scene.BOUNDARY_KINDS.
 INFLOW = 0
@@ -22,6 +25,11 @@ D_DT_MIN = 9
 D_DT_MAX = 10
 D_RESIDUAL = 11
 MAX_DT_HALVINGS = 30
+
+# Items per chunk of a threaded reduction: each chunk's partial (a largest speed, a count)
+# goes to its own slot, combined in chunk order afterwards, so that a result never depends
+# on the number of threads (docs/architecture.md, "Threads").
+CHUNK = 2048
 
 # Failure codes of a run.
 RUNNING = 0
@@ -58,10 +66,25 @@ def apply_boundaries(h, q, ghost, mirror, side, kinds, values, edge, g, dry_tol)
             q[i] = q[m]
 
 
+@njit(cache=True, inline="always")
+def chunks(n):
+    """The number of chunks of CHUNK items that cover n items."""
+    return (n + CHUNK - 1) // CHUNK
+
+
 @njit(cache=True)
+def largest(partials):
+    """The largest of the chunks' partial maxima (>= 0), in chunk order."""
+    amax = 0.0
+    for c in range(partials.size):
+        amax = max(amax, partials[c])
+    return amax
+
+
+@njit(cache=True, parallel=PARALLEL)
 def primitives(h, q, z, H, X, Wq, C, g, dry_tol):
     """H, X, W = (H, Hu) and the wave speed C = |u| + sqrt(gH) on W (spec section 1)."""
-    for i in range(h.size):
+    for i in prange(h.size):
         hi = h[i]
         u = q[i] / hi if hi > dry_tol else 0.0
         if HX_VARIABLES:

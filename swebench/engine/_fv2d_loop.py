@@ -7,7 +7,9 @@
 #   FX, FY = (f_h, f_qx, f_qy, a, b)      x-faces (k, k + ny + 2) at k and y-faces (k, k + 1) at k:
 #       fluxes, and the face values the source needs (a, b) = the upwind (X, H), or the squared
 #       reconstructed depths (h_{f-}^2, h_{f+}^2) with HYDROSTATIC_RECONSTRUCTION.
-# Compile-time flags as in _fv_loop.py: HX_VARIABLES, DRY, HYDROSTATIC_RECONSTRUCTION, STAGES, BETA.
+# Compile-time flags as in _fv_loop.py: HX_VARIABLES, DRY, HYDROSTATIC_RECONSTRUCTION, STAGES, BETA;
+# PARALLEL: the face and cell passes run row by row on the threads (docs/architecture.md,
+# "Threads"), with the serial loop's arithmetic in every face and cell.
 
 # The diagnostics slots D_* and MAX_DT_HALVINGS are in _common.py.
 
@@ -60,42 +62,59 @@ def apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol):
             fill_ghost(h, qy, qx, ghost, mirror, edge, kinds[2 + side], values[2 + side], g, dry_tol)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def axis_fluxes_row(i, amax, P, z, g, dry_tol, F, C, stride, n_x, n_y, j0, j1, ny2):
+    """Fluxes of the faces between cells k = i ny2 + j and k + stride, j0 <= j < j1 (one row
+    of faces), in the direction (n_x, n_y) of the axis; returns max(amax, the largest speed C
+    of their cells)."""
+    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    for j in range(j0, j1):
+        k = i * ny2 + j
+        r = k + stride
+        if HYDROSTATIC_RECONSTRUCTION:
+            # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004).
+            z_star = max(z[k], z[r])
+            h_l = max(0.0, H[k] + z[k] - z_star)
+            h_r = max(0.0, H[r] + z[r] - z_star)
+            u_l = Wx[k] / H[k] if H[k] > dry_tol else 0.0
+            v_l = Wy[k] / H[k] if H[k] > dry_tol else 0.0
+            u_r = Wx[r] / H[r] if H[r] > dry_tol else 0.0
+            v_r = Wy[r] / H[r] if H[r] > dry_tol else 0.0
+            f_h, f_x, f_y = rotated_flux(h_l, h_l * u_l, h_l * v_l, h_r, h_r * u_r, h_r * v_r, n_x, n_y, g,
+                                         dry_tol)
+            F[0, k] = f_h
+            F[1, k] = f_x
+            F[2, k] = f_y
+            F[3, k] = h_l * h_l
+            F[4, k] = h_r * h_r
+        else:
+            f_h, f_x, f_y = rotated_flux(H[k], Wx[k], Wy[k], H[r], Wx[r], Wy[r], n_x, n_y, g, dry_tol)
+            x_f, H_f = pair_average(f_h, X[k], H[k], X[r], H[r])
+            F[0, k] = x_f * f_h
+            F[1, k] = x_f * f_x
+            F[2, k] = x_f * f_y
+            F[3, k] = x_f
+            F[4, k] = H_f
+        amax = max(amax, C[k], C[r])
+    return amax
+
+
+@njit(cache=True, parallel=PARALLEL)
 def axis_fluxes(P, z, g, dry_tol, F, C, stride, n_x, n_y, i0, i1, j0, j1, ny2):
     """Fluxes of the faces between cells k = i ny2 + j and k + stride, i0 <= i < i1 and
     j0 <= j < j1, in the direction (n_x, n_y) of the axis; returns the largest speed C of
-    their cells (C_x on x-faces, C_y on y-faces)."""
-    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    their cells (C_x on x-faces, C_y on y-faces). With PARALLEL the rows go to the threads
+    (each face is written by its row alone) and their largest speeds are combined after."""
     amax = 0.0
+    if PARALLEL:
+        row_max = np.empty(i1 - i0)
+        for i in prange(i0, i1):
+            row_max[i - i0] = axis_fluxes_row(i, 0.0, P, z, g, dry_tol, F, C, stride, n_x, n_y, j0, j1, ny2)
+        for m in range(i1 - i0):
+            amax = max(amax, row_max[m])
+        return amax
     for i in range(i0, i1):
-        for j in range(j0, j1):
-            k = i * ny2 + j
-            r = k + stride
-            if HYDROSTATIC_RECONSTRUCTION:
-                # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004).
-                z_star = max(z[k], z[r])
-                h_l = max(0.0, H[k] + z[k] - z_star)
-                h_r = max(0.0, H[r] + z[r] - z_star)
-                u_l = Wx[k] / H[k] if H[k] > dry_tol else 0.0
-                v_l = Wy[k] / H[k] if H[k] > dry_tol else 0.0
-                u_r = Wx[r] / H[r] if H[r] > dry_tol else 0.0
-                v_r = Wy[r] / H[r] if H[r] > dry_tol else 0.0
-                f_h, f_x, f_y = rotated_flux(h_l, h_l * u_l, h_l * v_l, h_r, h_r * u_r, h_r * v_r, n_x, n_y, g,
-                                             dry_tol)
-                F[0, k] = f_h
-                F[1, k] = f_x
-                F[2, k] = f_y
-                F[3, k] = h_l * h_l
-                F[4, k] = h_r * h_r
-            else:
-                f_h, f_x, f_y = rotated_flux(H[k], Wx[k], Wy[k], H[r], Wx[r], Wy[r], n_x, n_y, g, dry_tol)
-                x_f, H_f = pair_average(f_h, X[k], H[k], X[r], H[r])
-                F[0, k] = x_f * f_h
-                F[1, k] = x_f * f_x
-                F[2, k] = x_f * f_y
-                F[3, k] = x_f
-                F[4, k] = H_f
-            amax = max(amax, C[k], C[r])
+        amax = axis_fluxes_row(i, amax, P, z, g, dry_tol, F, C, stride, n_x, n_y, j0, j1, ny2)
     return amax
 
 
@@ -113,51 +132,77 @@ def state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY):
     return a_x, a_y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def cell_row_2d(i, clamped, lam_x, lam_y, ny, U, z, g, dry_tol, depth_tol, P, FX, FY, NEW, START, beta):
+    """cell_pass_2d on the cells of row i (a gather of their faces' fluxes: the row writes
+    only its own cells); returns (bad, not_finite, clamped + the depths it clamped), at the
+    row's first bad cell."""
+    ny2 = ny + 2
+    h, qx, qy = U[0], U[1], U[2]
+    H, X = P[0], P[1]
+    for j in range(1, ny + 1):
+        k = i * ny2 + j
+        w = k - ny2  # the x-face on the left is that of the cell on the left
+        s = k - 1  # the y-face below
+        if HYDROSTATIC_RECONSTRUCTION:
+            src_x = 0.5 * g * (FX[3, k] - FX[4, w])
+            src_y = 0.5 * g * (FY[3, k] - FY[4, s])
+        else:
+            src_x = source(FX[3, w], FX[4, w], FX[3, k], FX[4, k], X[k], H[k], h[k], z[w], z[k + ny2], g)
+            src_y = source(FY[3, s], FY[4, s], FY[3, k], FY[4, k], X[k], H[k], h[k], z[s], z[k + 1], g)
+        hn = h[k] - (lam_x * (FX[0, k] - FX[0, w]) + lam_y * (FY[0, k] - FY[0, s]))
+        qxn = qx[k] - lam_x * (FX[1, k] - FX[1, w]) + lam_x * src_x - lam_y * (FY[1, k] - FY[1, s])
+        qyn = qy[k] - lam_y * (FY[2, k] - FY[2, s]) + lam_y * src_y - lam_x * (FX[2, k] - FX[2, w])
+        if STAGES > 1 and beta != 1.0:
+            hn = START[0, k] + beta * (hn - START[0, k])
+            qxn = START[1, k] + beta * (qxn - START[1, k])
+            qyn = START[2, k] + beta * (qyn - START[2, k])
+        if not (math.isfinite(hn) and math.isfinite(qxn) and math.isfinite(qyn)):
+            return k, True, clamped
+        if hn < 0.0:
+            if hn < -depth_tol:
+                return k, False, clamped
+            hn = 0.0
+            clamped += 1
+        if DRY and hn <= dry_tol:
+            qxn = 0.0
+            qyn = 0.0
+        NEW[0, k] = hn
+        NEW[1, k] = qxn
+        NEW[2, k] = qyn
+    return -1, False, clamped
+
+
+@njit(cache=True, parallel=PARALLEL)
 def cell_pass_2d(lam_x, lam_y, nx, ny, U, z, g, dry_tol, depth_tol, P, FX, FY, NEW, START, beta):
     """NEW = an Euler step from U with the face fluxes at hand, dimension by dimension: the
     x-faces and the x source (lam_x = dt/dx) and the y-faces and the y source (lam_y =
     dt/dy); with STAGES > 1 combined with U^n = START as (1 - beta) U^n + beta (Euler step).
     The mass update adds the two axes' terms first, so that it is symmetric in x and y to
-    the bit. Returns (bad, not_finite, clamped) as _fv_loop.cell_pass."""
-    ny2 = ny + 2
-    h, qx, qy = U[0], U[1], U[2]
-    H, X = P[0], P[1]
-    bad = -1
-    not_finite = False
+    the bit. Returns (bad, not_finite, clamped) as _fv_loop.cell_pass: the first bad cell in
+    the order of the cells. With PARALLEL the rows go to the threads, each row's outcome to
+    its own slot, read in row order after, so that the result is the serial one."""
     clamped = 0
+    if PARALLEL:
+        row_bad = np.empty(nx, dtype=np.int64)
+        row_not_finite = np.empty(nx, dtype=np.bool_)
+        row_clamped = np.empty(nx, dtype=np.int64)
+        for i in prange(1, nx + 1):
+            b, f, c = cell_row_2d(i, 0, lam_x, lam_y, ny, U, z, g, dry_tol, depth_tol, P, FX, FY, NEW, START, beta)
+            row_bad[i - 1] = b
+            row_not_finite[i - 1] = f
+            row_clamped[i - 1] = c
+        for m in range(nx):
+            clamped += row_clamped[m]
+            if row_bad[m] >= 0:
+                return row_bad[m], row_not_finite[m], clamped
+        return -1, False, clamped
     for i in range(1, nx + 1):
-        for j in range(1, ny + 1):
-            k = i * ny2 + j
-            w = k - ny2  # the x-face on the left is that of the cell on the left
-            s = k - 1  # the y-face below
-            if HYDROSTATIC_RECONSTRUCTION:
-                src_x = 0.5 * g * (FX[3, k] - FX[4, w])
-                src_y = 0.5 * g * (FY[3, k] - FY[4, s])
-            else:
-                src_x = source(FX[3, w], FX[4, w], FX[3, k], FX[4, k], X[k], H[k], h[k], z[w], z[k + ny2], g)
-                src_y = source(FY[3, s], FY[4, s], FY[3, k], FY[4, k], X[k], H[k], h[k], z[s], z[k + 1], g)
-            hn = h[k] - (lam_x * (FX[0, k] - FX[0, w]) + lam_y * (FY[0, k] - FY[0, s]))
-            qxn = qx[k] - lam_x * (FX[1, k] - FX[1, w]) + lam_x * src_x - lam_y * (FY[1, k] - FY[1, s])
-            qyn = qy[k] - lam_y * (FY[2, k] - FY[2, s]) + lam_y * src_y - lam_x * (FX[2, k] - FX[2, w])
-            if STAGES > 1 and beta != 1.0:
-                hn = START[0, k] + beta * (hn - START[0, k])
-                qxn = START[1, k] + beta * (qxn - START[1, k])
-                qyn = START[2, k] + beta * (qyn - START[2, k])
-            if not (math.isfinite(hn) and math.isfinite(qxn) and math.isfinite(qyn)):
-                return k, True, clamped
-            if hn < 0.0:
-                if hn < -depth_tol:
-                    return k, False, clamped
-                hn = 0.0
-                clamped += 1
-            if DRY and hn <= dry_tol:
-                qxn = 0.0
-                qyn = 0.0
-            NEW[0, k] = hn
-            NEW[1, k] = qxn
-            NEW[2, k] = qyn
-    return bad, not_finite, clamped
+        bad, not_finite, clamped = cell_row_2d(i, clamped, lam_x, lam_y, ny, U, z, g, dry_tol, depth_tol, P, FX, FY,
+                                               NEW, START, beta)
+        if bad >= 0:
+            return bad, not_finite, clamped
+    return -1, False, clamped
 
 
 @njit(cache=True)
@@ -173,14 +218,32 @@ def boundary_inflow(FX, FY, nx, ny, dx, dy):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=PARALLEL)
 def copy_real(source_stack, target_stack, nx, ny):
     """The real cells of a stack of fields into another."""
     ny2 = ny + 2
     for m in range(source_stack.shape[0]):
-        for i in range(1, nx + 1):
+        for i in prange(1, nx + 1):
             for j in range(1, ny + 1):
                 target_stack[m, i * ny2 + j] = source_stack[m, i * ny2 + j]
+
+
+@njit(cache=True, parallel=PARALLEL)
+def largest_change_rows(NEW, U, nx, ny):
+    """max |NEW - U| over the real cells, row by row on the threads (a maximum: the same in
+    any order)."""
+    ny2 = ny + 2
+    row_max = np.zeros(nx)
+    for i in prange(1, nx + 1):
+        change = 0.0
+        for m in range(3):
+            for j in range(1, ny + 1):
+                change = max(change, abs(NEW[m, i * ny2 + j] - U[m, i * ny2 + j]))
+        row_max[i - 1] = change
+    residual = 0.0
+    for m in range(nx):
+        residual = max(residual, row_max[m])
+    return residual
 
 
 @njit(cache=True)
@@ -265,11 +328,14 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
             break
         residual = 0.0
         if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
-            for m in range(3):
-                for i in range(1, nx + 1):
-                    for j in range(1, ny + 1):
-                        k = i * ny2 + j
-                        residual = max(residual, abs(NEW[m, k] - U[m, k]))
+            if PARALLEL:
+                residual = largest_change_rows(NEW, U, nx, ny)
+            else:
+                for m in range(3):
+                    for i in range(1, nx + 1):
+                        for j in range(1, ny + 1):
+                            k = i * ny2 + j
+                            residual = max(residual, abs(NEW[m, k] - U[m, k]))
         copy_real(NEW, U, nx, ny)
         t += dt
         step += 1

@@ -13,12 +13,10 @@ D_XBAR_OUTSIDE = 5
 D_XBAR_EXCURSION = 6
 
 
-@njit(cache=True)
-def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
-    """Fluxes and pair averages of every pair, stored per pair for the particle pass;
-    returns the largest wave speed of the particles in pairs."""
-    amax = 0.0
-    for p in range(pl.size):
+@njit(cache=True, inline="always")
+def pair_range(p0, p1, amax, pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
+    """pair_pass on the pairs p0 <= p < p1; returns max(amax, their particles' largest speed)."""
+    for p in range(p0, p1):
         L = pl[p]
         R = pr[p]
         f_h, f_q = flux(H[L], Wq[L], H[R], Wq[R], g)
@@ -31,14 +29,24 @@ def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
     return amax
 
 
-@njit(cache=True)
-def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
-    """The fluctuations A-delta_p (into L) and A+delta_p (into R) of every pair's residual
-    delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed.
-    In scenes with dry areas a pair takes the positive hydrostatic fallback where a side is
-    dry or a depth between its waves would be negative (_fwave.py's dry_face, as the cells)."""
-    amax = 0.0
-    for p in range(pl.size):
+@njit(cache=True, parallel=PARALLEL)
+def pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H):
+    """Fluxes and pair averages of every pair, stored per pair for the particle pass;
+    returns the largest wave speed of the particles in pairs. With PARALLEL the chunks of
+    pairs go to the threads (docs/architecture.md, "Threads")."""
+    if PARALLEL:
+        partials = np.empty(chunks(pl.size))
+        for c in prange(partials.size):
+            partials[c] = pair_range(c * CHUNK, min(pl.size, (c + 1) * CHUNK), 0.0, pl, pr, H, X, Wq, C, g,
+                                     m_h, m_q, m_x, m_H)
+        return largest(partials)
+    return pair_range(0, pl.size, 0.0, pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H)
+
+
+@njit(cache=True, inline="always")
+def fwave_pair_range(p0, p1, amax, pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
+    """fwave_pair_pass on the pairs p0 <= p < p1; returns max(amax, their largest wave speed)."""
+    for p in range(p0, p1):
         L = pl[p]
         R = pr[p]
         h_l = h[L]
@@ -61,6 +69,22 @@ def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
     return amax
 
 
+@njit(cache=True, parallel=PARALLEL)
+def fwave_pair_pass(pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H):
+    """The fluctuations A-delta_p (into L) and A+delta_p (into R) of every pair's residual
+    delta_p = f(U_R) - f(U_L) - (0, Psi_p), stored per pair; returns the largest wave speed.
+    In scenes with dry areas a pair takes the positive hydrostatic fallback where a side is
+    dry or a depth between its waves would be negative (_fwave.py's dry_face, as the cells).
+    With PARALLEL the chunks of pairs go to the threads."""
+    if PARALLEL:
+        partials = np.empty(chunks(pl.size))
+        for c in prange(partials.size):
+            partials[c] = fwave_pair_range(c * CHUNK, min(pl.size, (c + 1) * CHUNK), 0.0, pl, pr, h, q, z, g,
+                                           dry_tol, m_h, m_q, m_x, m_H)
+        return largest(partials)
+    return fwave_pair_range(0, pl.size, 0.0, pl, pr, h, q, z, g, dry_tol, m_h, m_q, m_x, m_H)
+
+
 @njit(cache=True, inline="always")
 def fwave_mass_flux(p, pl, h, q, m_h, dry_tol):
     """The pair's numerical mass flux F_h = f_h(U_L) + A-delta_h (what crosses a ghost pair)."""
@@ -68,16 +92,16 @@ def fwave_mass_flux(p, pl, h, q, m_h, dry_tol):
     return (q[L] if h[L] > dry_tol else 0.0) + m_h[p]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=PARALLEL)
 def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mirror, ghost_sign, grad):
     """grad[i, :3] = G_i = sum_j w_j (U_j - U_i) W'_ij of U = (H, u, X) at every real particle
     (exact for linear U with a consistent operator; docs/numerics.md, "Second order on particles"), and
     grad[i, 3] = u_i itself (a particle's four numbers side by side, as the pair pass reads
     them). A ghost's own sum is cut off at the layer's edge: it takes its mirror's gradient
     times ghost_sign (+1 periodic copy, -1 mirrored value, 0 boundary data: no slope)."""
-    for i in range(H.size):
+    for i in prange(H.size):
         grad[i, 3] = Wq[i] / H[i] if H[i] > 0.0 else 0.0  # H = h on (h, hu): dry
-    for i in range(real_lo, real_hi):
+    for i in prange(real_lo, real_hi):  # a gather: each particle writes its own row
         if NB_WIDTH > 0:
             k0 = (i - real_lo) * NB_WIDTH
             k1 = k0 + NB_WIDTH
@@ -104,20 +128,10 @@ def gradient_pass(H, Wq, X, real_lo, real_hi, nb_ptr, nb_other, nb_w, ghost, mir
             grad[ghost[k], v] = ghost_sign[k, v] * grad[mirror[k], v]
 
 
-@njit(cache=True)
-def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
-    """pair_pass on the pairs' midpoint states (MUSCL-SPH, Vila 1999; spec "Second order on
-    particles"). With r = x_R - x_L and d = U_R - U_L for U = (H, u, X),
-        U_L+ = U_L + slope(2 G_L r - d, d) / 2,    U_R- = U_R - slope(d, 2 G_R r - d) / 2,
-    slope(backward, forward) as the reconstruction kind defines it, the difference that is
-    not the pair's extrapolated from the particle's gradient; Hu = H u. For a TVD slope both
-    states lie between U_L and U_R (u too: the wave speeds stay bounded), and on a lattice a
-    particle's states at -+r are U_i -+ s_i / 2 with one slope, as in finite volumes. At rest
-    the H and u differences vanish, so do their slopes, and the balance of section 4 holds
-    for any X_ij. With DRY a pair with a dry end (X = 0) keeps its first-order states, so a
-    wet particle next to a dry crest keeps the emerged lake's first-order balance."""
-    amax = 0.0
-    for p in range(pl.size):
+@njit(cache=True, inline="always")
+def muscl_pair_range(p0, p1, amax, pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
+    """muscl_pair_pass on the pairs p0 <= p < p1; returns max(amax, their particles' largest speed)."""
+    for p in range(p0, p1):
         L = pl[p]
         R = pr[p]
         H_l = H[L]
@@ -149,6 +163,28 @@ def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
     return amax
 
 
+@njit(cache=True, parallel=PARALLEL)
+def muscl_pair_pass(pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad):
+    """pair_pass on the pairs' midpoint states (MUSCL-SPH, Vila 1999; spec "Second order on
+    particles"). With r = x_R - x_L and d = U_R - U_L for U = (H, u, X),
+        U_L+ = U_L + slope(2 G_L r - d, d) / 2,    U_R- = U_R - slope(d, 2 G_R r - d) / 2,
+    slope(backward, forward) as the reconstruction kind defines it, the difference that is
+    not the pair's extrapolated from the particle's gradient; Hu = H u. For a TVD slope both
+    states lie between U_L and U_R (u too: the wave speeds stay bounded), and on a lattice a
+    particle's states at -+r are U_i -+ s_i / 2 with one slope, as in finite volumes. At rest
+    the H and u differences vanish, so do their slopes, and the balance of section 4 holds
+    for any X_ij. With DRY a pair with a dry end (X = 0) keeps its first-order states, so a
+    wet particle next to a dry crest keeps the emerged lake's first-order balance. With
+    PARALLEL the chunks of pairs go to the threads."""
+    if PARALLEL:
+        partials = np.empty(chunks(pl.size))
+        for c in prange(partials.size):
+            partials[c] = muscl_pair_range(c * CHUNK, min(pl.size, (c + 1) * CHUNK), 0.0, pl, pr, H, X, Wq, C, g,
+                                           m_h, m_q, m_x, m_H, dist, grad)
+        return largest(partials)
+    return muscl_pair_range(0, pl.size, 0.0, pl, pr, H, X, Wq, C, g, m_h, m_q, m_x, m_H, dist, grad)
+
+
 @njit(cache=True, inline="always")
 def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side, kinds, values, edge,
                  g, dry_tol, H, X, Wq, C, m_h, m_q, m_x, m_H, muscl):
@@ -178,22 +214,23 @@ def state_fluxes(h, q, z, pl, pr, ghost_pair, ghost_weight, ghost, mirror, side,
 
 
 @njit(cache=True, inline="always")
-def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
-                  g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta):
+def particle_range(lo, hi, dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
+                   g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta):
     """(h_new, q_new) = an Euler step of length dt from (h, q) with the pair fluxes at hand;
     with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
     (1 - beta) U^n + beta (Euler step) before the depth is checked.
 
-    Returns (bad, not_finite, clamped, outside, excursion): the particle whose depth is
+    Over the real particles lo <= i < hi (a gather: each writes only its own values).
+    Returns (bad, not_finite, clamped, outside, excursion): the first particle whose depth is
     negative or non-finite (-1: none), whether it is non-finite, the depths clamped to 0,
-    and the X-bar range diagnostics.
+    and the X-bar range diagnostics, of the particles before it.
     """
     bad = -1
     not_finite = False
     clamped = 0
     outside = 0
     excursion = 0.0
-    for i in range(real_lo, real_hi):
+    for i in range(lo, hi):
         x_t = X[i]
         mass = 0.0
         mom = 0.0
@@ -272,6 +309,54 @@ def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_
         h_new[i] = hn
         q_new[i] = qn
     return bad, not_finite, clamped, outside, excursion
+
+
+@njit(cache=True, inline="always")
+def particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
+                  g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta):
+    """(h_new, q_new) = an Euler step of length dt from (h, q) with the pair fluxes at hand;
+    with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
+    (1 - beta) U^n + beta (Euler step) before the depth is checked (particle_range on every
+    real particle; on the threads with PARALLEL)."""
+    if PARALLEL:
+        return threaded_particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
+                                      g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta)
+    return particle_range(real_lo, real_hi, dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
+                          g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta)
+
+
+@njit(cache=True, parallel=PARALLEL)
+def threaded_particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w,
+                           g, dry_tol, depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta):
+    """particle_range on chunks of CHUNK particles on the threads; each chunk's outcome goes
+    to its own slot, and the slots are read in particle order, so that the first bad
+    particle and the counts before it are the serial pass's."""
+    n = chunks(real_hi - real_lo)
+    chunk_bad = np.empty(n, dtype=np.int64)
+    chunk_not_finite = np.empty(n, dtype=np.bool_)
+    chunk_clamped = np.empty(n, dtype=np.int64)
+    chunk_outside = np.empty(n, dtype=np.int64)
+    chunk_excursion = np.empty(n)
+    for c in prange(n):
+        lo = real_lo + c * CHUNK
+        b, f, cl, o, e = particle_range(lo, min(real_hi, lo + CHUNK), dt, h, q, real_lo, real_hi, s1, sabs, dz,
+                                        nb_ptr, nb_pair, nb_other, nb_w, g, dry_tol, depth_tol, H, X,
+                                        m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, beta)
+        chunk_bad[c] = b
+        chunk_not_finite[c] = f
+        chunk_clamped[c] = cl
+        chunk_outside[c] = o
+        chunk_excursion[c] = e
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    for c in range(n):
+        clamped += chunk_clamped[c]
+        outside += chunk_outside[c]
+        excursion = max(excursion, chunk_excursion[c])
+        if chunk_bad[c] >= 0:
+            return chunk_bad[c], chunk_not_finite[c], clamped, outside, excursion
+    return -1, False, clamped, outside, excursion
 
 
 @njit(cache=True)
@@ -370,7 +455,12 @@ def sph_run(h, q, z, real_lo, real_hi, pl, pr, s1, sabs, dz,
         if t + dt > t_end:
             dt = t_end - t
         for halving in range(MAX_DT_HALVINGS + 1):
-            if STAGES == 1:
+            if STAGES == 1 and PARALLEL:
+                bad, not_finite, clamped, outside, excursion = threaded_particle_pass(
+                    dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_pair, nb_other, nb_w, g, dry_tol,
+                    depth_tol, H, X, m_h, m_q, m_x, m_H, h_new, q_new, h_n, q_n, BETA[0])
+                boundary_mass = dt * inflow
+            elif STAGES == 1:
                 # particle_pass written out: called, its many arrays cost about 100 ns a step
                 # (10 % at N = 100), even with inline="always".
                 bad = -1

@@ -19,7 +19,7 @@ from swebench.core.scene import BOUNDARY_KINDS, Scene, cell_grid
 from swebench.engine import codegen, memory
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
                                       _flags, _halvings, _integrator_flags, _plugins, _stop, finished_result,
-                                      run_cost)
+                                      loop_threads, run_cost, thread_flags)
 
 TEMPLATES = ("_common.py", "_rotated_flux.py", "_fv2d_loop.py")
 
@@ -42,6 +42,7 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
         flags = _flags(scene, source_entry)
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
+    flags.update(thread_flags(config))
     (nx, ny), (dx, dy), (xc, yc) = cell_grid(scene.domain, config.n)
     check_memory_2d(nx, ny, flags["STAGES"], config.n)
     grid = CellGrid(nx, ny, scene)
@@ -66,7 +67,8 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     _compile(module.fv2d_run, args, diag)
     t2 = time.perf_counter()
     n_cells = nx * ny
-    cpu_loop = _drive(module.fv2d_run, args, len(head) + 2, diag, 3 * n_cells, config.t_end, n_cells)
+    with loop_threads(config):
+        cpu_loop = _drive(module.fv2d_run, args, len(head) + 2, diag, 3 * n_cells, config.t_end, n_cells)
     t3 = time.perf_counter()
 
     area = np.full(n_cells, dx * dy)
@@ -74,7 +76,7 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     fields = Fields(positions[:, 0].copy(), U[0, grid.real].copy(), U[1, grid.real].copy(), z0.copy(), area,
                     hv=U[2, grid.real].copy(), positions=positions)
     faces_per_cell = ((nx + 1) * ny + nx * (ny + 1)) / n_cells
-    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n_cells, faces_per_cell, args, cpu_loop)
+    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n_cells, faces_per_cell, args, cpu_loop, threads=config.threads)
     return _result(config, scene, fields, diag, cost, grid, h0, area)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 
 import logging
 
@@ -46,6 +47,31 @@ def _plugins(config, registry):
 
 def _flags(scene: Scene, source_entry) -> dict:
     return {"HX_VARIABLES": source_entry.properties["variables"] == "HX", "DRY": bool(scene.dry)}
+
+
+def thread_flags(config) -> dict:
+    """The compile-time flag PARALLEL of a run with more than one thread (the threaded
+    loops, docs/architecture.md "Threads"); a run of one thread compiles the serial loop.
+    Refuses more threads than Numba can start (NUMBA_NUM_THREADS, by default the cores)."""
+    threads = getattr(config, "threads", 1)
+    available = numba.config.NUMBA_NUM_THREADS
+    if threads > available:
+        raise ConfigError(f"run: threads = {threads}, but Numba starts at most {available} threads here "
+                          f"(NUMBA_NUM_THREADS); threads must be between 1 and {available}")
+    return {"PARALLEL": threads > 1}
+
+
+@contextmanager
+def loop_threads(config):
+    """Numba's thread count set to the run's ``threads`` while its loop runs (restored
+    after: a worker process may run other runs next)."""
+    threads = getattr(config, "threads", 1)
+    previous = numba.get_num_threads()
+    numba.set_num_threads(threads if threads > 1 else previous)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
 
 
 def _integrator_flags(config, registry) -> dict:
@@ -120,6 +146,7 @@ def simulate_particles(config, scene: Scene, registry, fwave: str | None = None)
     slope, reconstruct = reconstruction_plugins(config, registry)
     _refuse_one_stage_muscl(config, registry, reconstruct["RECONSTRUCT"])
     flags.update(reconstruct)
+    flags.update(thread_flags(config))
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
@@ -138,11 +165,13 @@ def simulate_particles(config, scene: Scene, registry, fwave: str | None = None)
                    _halvings(config), *scratch, diag]
     _compile(module.sph_run, args, diag)
     t2 = time.perf_counter()
-    cpu_loop = _drive(module.sph_run, args, len(head) + 2, diag, pairs.left.size + m, config.t_end, config.n)
+    with loop_threads(config):
+        cpu_loop = _drive(module.sph_run, args, len(head) + 2, diag, pairs.left.size + m, config.t_end, config.n)
     t3 = time.perf_counter()
 
     fields = Fields(x[lo:hi].copy(), h[lo:hi].copy(), q[lo:hi].copy(), z[lo:hi].copy(), ghosted.volume[lo:hi].copy())
-    cost = run_cost(t0, t1, t2, t3, int(diag[0]), config.n, pairs.left.size / config.n, args, cpu_loop)
+    cost = run_cost(t0, t1, t2, t3, int(diag[0]), config.n, pairs.left.size / config.n, args, cpu_loop,
+                    threads=config.threads)
     result = _result(config, scene, fields, diag, cost, lo, h0, ghosted.volume[lo:hi])
     result.diagnostics.update(defects)
     if flags["HX_VARIABLES"]:
@@ -244,6 +273,7 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
     h = np.concatenate(([0.0], h0, [0.0]))
     q = np.concatenate(([0.0], q0, [0.0]))
     kinds, values = boundary_codes(scene)
+    flags.update(thread_flags(config))
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
 
@@ -262,11 +292,12 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
                    _halvings(config), *scratch, diag]
     _compile(module.fv_run, args, diag)
     t2 = time.perf_counter()
-    cpu_loop = _drive(module.fv_run, args, len(head) + 2, diag, 2 * n, config.t_end, n)
+    with loop_threads(config):
+        cpu_loop = _drive(module.fv_run, args, len(head) + 2, diag, 2 * n, config.t_end, n)
     t3 = time.perf_counter()
 
     fields = Fields(xr.copy(), h[1:-1].copy(), q[1:-1].copy(), z0.copy(), np.full(n, dx))
-    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, (n + 1) / n, args, cpu_loop)
+    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, (n + 1) / n, args, cpu_loop, threads=config.threads)
     return _result(config, scene, fields, diag, cost, 1, h0, np.full(n, dx))
 
 
@@ -372,16 +403,16 @@ def kernel_derivative(kernel, h_len: float, dim: int, compiled: bool):
     return dkernel
 
 
-def run_cost(t0, t1, t2, t3, steps, n, pairs_per_particle, loop_args, cpu_loop=math.nan) -> dict:
+def run_cost(t0, t1, t2, t3, steps, n, pairs_per_particle, loop_args, cpu_loop=math.nan, threads=1) -> dict:
     """Wall times (setup, compilation or cache load, time loop), the time loop's process CPU
-    time, cost per particle-step, the memory the loop works on (every array it is given) and
-    the process's peak memory."""
+    time (of all its threads), cost per particle-step, the memory the loop works on (every
+    array it is given), the process's peak memory, and the threads the loop ran on."""
     loop = t3 - t2
     memory = sum(a.nbytes for a in loop_args if isinstance(a, np.ndarray))
     return {"steps": steps, "wall_setup": t1 - t0, "wall_compile": t2 - t1, "wall_loop": loop,
             "wall_total": t3 - t0, "cpu_loop": cpu_loop, "ns_per_particle_step": 1e9 * loop / (n * steps) if steps else math.nan,
             "pairs_per_particle": pairs_per_particle, "memory_mb": memory / 2**20,
-            "max_rss_mb": max_rss_mb()}
+            "max_rss_mb": max_rss_mb(), "loop_threads": threads}
 
 
 def max_rss_mb() -> float:
