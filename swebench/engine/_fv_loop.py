@@ -16,6 +16,8 @@
 # i.e. of (h, u, eta = h + Z) for the hydrostatic reconstruction, of (h, u, H) for the
 # hydrostatic upwind scheme (X = h / H at the faces); the sources take the face values.
 # (With FWAVE, RECONSTRUCT means the f-wave scheme's second-order wave correction instead.)
+# PARALLEL (compile-time; docs/architecture.md, "Threads"): the slopes, face and cell passes
+# run in chunks of CHUNK on the threads (the f-wave face pass and its correction stay serial).
 
 # The diagnostics slots D_* and MAX_DT_HALVINGS are in _common.py.
 
@@ -31,16 +33,16 @@ def muscl_variables(i, H, X, z, R):
     return X[i] * H[i], R[0, i], H[i]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=PARALLEL)
 def limited_slopes(H, X, Wq, z, ghost, mirror, side, kinds, dry_tol, R):
     """The velocity and the limited slopes of the reconstructed variables of every cell (docs/numerics.md,
     "Second order on cells"). Real cells take limited_slope(backward, forward difference); a
     ghost takes its mirror's slopes across a periodic side, mirrored across a wall (the depth
     and level slopes change sign, the velocity's does not), and none on the other sides."""
     m = H.size
-    for i in range(m):
+    for i in prange(m):
         R[0, i] = Wq[i] / H[i] if H[i] > dry_tol else 0.0
-    for i in range(1, m - 1):
+    for i in prange(1, m - 1):
         d_m, u_m, l_m = muscl_variables(i - 1, H, X, z, R)
         d_i, u_i, l_i = muscl_variables(i, H, X, z, R)
         d_p, u_p, l_p = muscl_variables(i + 1, H, X, z, R)
@@ -106,15 +108,11 @@ def muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF):
         HF[f] = H_f
 
 
-@njit(cache=True)
-def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R):
-    """Fluxes at every face, and the face values the source needs: upwind (X, H) for the
-    hydrostatic upwind scheme, the squared reconstructed depths (h_{f-}^2, h_{f+}^2) for the
-    hydrostatic reconstruction. Returns the largest wave speed."""
-    if FWAVE:
-        return fwave_faces(H, Wq, z, g, dry_tol, FH, FQ, HF, XF)  # H = h, Wq = hu on (h, hu)
-    amax = 0.0
-    for f in range(FH.size):
+@njit(cache=True, inline="always")
+def face_range(f0, f1, amax, H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R):
+    """face_fluxes (not FWAVE) at the faces f0 <= f < f1; returns max(amax, the largest
+    wave speed of their cells)."""
+    for f in range(f0, f1):
         if RECONSTRUCT:
             muscl_face(f, H, X, z, g, R, FH, FQ, XF, HF)
             amax = max(amax, C[f], C[f + 1])
@@ -142,6 +140,23 @@ def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R):
     return amax
 
 
+@njit(cache=True, parallel=PARALLEL)
+def face_fluxes(H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R):
+    """Fluxes at every face, and the face values the source needs: upwind (X, H) for the
+    hydrostatic upwind scheme, the squared reconstructed depths (h_{f-}^2, h_{f+}^2) for the
+    hydrostatic reconstruction. Returns the largest wave speed. With PARALLEL the chunks of
+    faces go to the threads (the f-wave face pass stays serial)."""
+    if FWAVE:
+        return fwave_faces(H, Wq, z, g, dry_tol, FH, FQ, HF, XF)  # H = h, Wq = hu on (h, hu)
+    if PARALLEL:
+        partials = np.empty(chunks(FH.size))
+        for c in prange(partials.size):
+            partials[c] = face_range(c * CHUNK, min(FH.size, (c + 1) * CHUNK), 0.0, H, X, Wq, C, z, g, dry_tol,
+                                     FH, FQ, XF, HF, R)
+        return largest(partials)
+    return face_range(0, FH.size, 0.0, H, X, Wq, C, z, g, dry_tol, FH, FQ, XF, HF, R)
+
+
 @njit(cache=True, inline="always")
 def state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, H, X, Wq, C, FH, FQ, XF, HF, R):
     """Ghosts, primitive variables and face fluxes of the state (h, q); returns the largest
@@ -154,18 +169,19 @@ def state_fluxes(h, q, z, ghost, mirror, side, kinds, values, edge, g, dry_tol, 
 
 
 @njit(cache=True, inline="always")
-def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta, R):
+def cell_range(lo, hi, lam, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta, R):
     """(h_new, q_new) = an Euler step with lam = dt/dx from (h, q) with the face fluxes at
     hand; with STAGES > 1 it is combined with the step's start U^n = (h_n, q_n) as
     (1 - beta) U^n + beta (Euler step) before the depth is checked.
 
-    Returns (bad, not_finite, clamped): the cell whose depth is negative or non-finite (-1:
-    none), whether it is non-finite, and the depths clamped to 0.
+    Over the cells lo <= i < hi (a gather of their faces: each writes only its own values).
+    Returns (bad, not_finite, clamped): the first cell whose depth is negative or non-finite
+    (-1: none), whether it is non-finite, and the depths clamped to 0 before it.
     """
     bad = -1
     not_finite = False
     clamped = 0
-    for i in range(1, n + 1):
+    for i in range(lo, hi):
         if FWAVE:
             s = HF[i - 1]  # psi of face i - 1/2: the fluxes seen from cell i differ by it there
         elif HYDROSTATIC_RECONSTRUCTION:
@@ -197,6 +213,42 @@ def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_ne
         h_new[i] = hn
         q_new[i] = qn
     return bad, not_finite, clamped
+
+
+@njit(cache=True, inline="always")
+def cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta, R):
+    """(h_new, q_new) = an Euler step with lam = dt/dx from (h, q) with the face fluxes at
+    hand, combined with U^n = (h_n, q_n) when STAGES > 1 (cell_range on the real cells 1..n;
+    on the threads with PARALLEL)."""
+    if PARALLEL:
+        return threaded_cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new,
+                                  h_n, q_n, beta, R)
+    return cell_range(1, n + 1, lam, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n,
+                      beta, R)
+
+
+@njit(cache=True, parallel=PARALLEL)
+def threaded_cell_pass(lam, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF, h_new, q_new, h_n, q_n, beta, R):
+    """cell_range on chunks of CHUNK cells on the threads; each chunk's outcome goes to its
+    own slot, read in cell order after, so that the first bad cell and the count of
+    clamped depths before it are the serial pass's."""
+    m = chunks(n)
+    chunk_bad = np.empty(m, dtype=np.int64)
+    chunk_not_finite = np.empty(m, dtype=np.bool_)
+    chunk_clamped = np.empty(m, dtype=np.int64)
+    for c in prange(m):
+        lo = 1 + c * CHUNK
+        b, f, cl = cell_range(lo, min(n + 1, lo + CHUNK), lam, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ, XF, HF,
+                              h_new, q_new, h_n, q_n, beta, R)
+        chunk_bad[c] = b
+        chunk_not_finite[c] = f
+        chunk_clamped[c] = cl
+    clamped = 0
+    for c in range(m):
+        clamped += chunk_clamped[c]
+        if chunk_bad[c] >= 0:
+            return chunk_bad[c], chunk_not_finite[c], clamped
+    return -1, False, clamped
 
 
 @njit(cache=True)
@@ -279,7 +331,11 @@ def fv_run(h, q, z, dx, ghost, mirror, side, kinds, values, edge,
                     # The correction depends on dt: added (afresh on a retry) once dt is known.
                     # X, C (free after the f-wave face pass) and h_n, q_n (one Euler stage) hold the waves.
                     fwave_corrections(dt / dx, H, Wq, g, dry_tol, FH, FQ, HF, XF, kinds[0] == PERIODIC, X, C, h_n, q_n)
-            if STAGES == 1:
+            if STAGES == 1 and PARALLEL:
+                bad, not_finite, clamped = threaded_cell_pass(dt / dx, n, h, q, z, g, dry_tol, depth_tol, H, X, FH, FQ,
+                                                              XF, HF, h_new, q_new, h_n, q_n, 1.0, R)
+                boundary_mass = dt * (FH[0] - FH[n])
+            elif STAGES == 1:
                 # cell_pass written out: called, its many arrays cost about 100 ns a step
                 # (10 % at N = 100), even with inline="always".
                 lam = dt / dx

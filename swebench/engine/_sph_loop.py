@@ -7,6 +7,8 @@
 # limited_slope; False compiles the first-order loop unchanged (its branches are pruned).
 # FWAVE, PSI_BERNOULLI (compile-time): the fluctuation (f-wave) pair term of _fwave.py instead of
 # flux, averages and source (docs/numerics.md, "Fluctuation schemes on particles").
+# PARALLEL (compile-time; docs/architecture.md, "Threads"): the pair passes (per pair), the
+# gradient and particle passes (a gather per particle) run in chunks of CHUNK on the threads.
 
 # The particle loop's own slots of the diagnostics array (the others are in _common.py).
 D_XBAR_OUTSIDE = 5

@@ -12,13 +12,22 @@ import pandas as pd
 
 # The plugin choices that tell two runs of a study apart (N aside).
 COMBINATION_KEYS = ("scheme", "flux", "kernel", "h_ratio", "pair_average", "xbar_average", "source", "operator",
-                    "layout", "jitter", "reconstruction", "integrator", "cfl", "order", "limiter")
+                    "layout", "jitter", "reconstruction", "integrator", "cfl", "order", "limiter", "threads")
 # Every run choice that can tell two runs apart, N and the scene aside (t_end follows from
 # the scene; a row's "steps" is the count taken, not asked).
 CHOICE_KEYS = (*COMBINATION_KEYS[1:], "renormalise", "seed", "steady_tol", "max_dt_halvings")
 # The "off" value of an option (uniform layout, no jitter, no renormalisation): left out of
 # names, so that runs without the option keep their short names.
 OFF_VALUES = ("uniform", "0", "0.0", "False", "none", "euler")
+# Off values of one key only: one thread (the serial loop) is no choice worth naming, but
+# order = 1 is.
+KEY_OFF_VALUES = {"threads": ("1",)}
+
+
+def is_off(key: str, value) -> bool:
+    """Whether ``value`` of ``key`` is its "off" choice, left out of names."""
+    text = choice_text(value)
+    return text in OFF_VALUES or text in KEY_OFF_VALUES.get(key, ())
 
 
 def present(value) -> bool:
@@ -61,7 +70,7 @@ def varying_keys(df: pd.DataFrame) -> list[str]:
 
 def combination_label(row, keys) -> str:
     """``scheme key=value ...`` over ``keys``, unset and "off" choices (no reconstruction, the
-    Euler step, ...) left out, numbers as printed (an order 2.0 read back from a table is 2)."""
+    Euler step, one thread, ...) left out, numbers as printed (an order 2.0 read back from a table is 2)."""
     parts = []
     for key in keys:
         value = row.get(key)
@@ -69,7 +78,7 @@ def combination_label(row, keys) -> str:
             continue
         if key == "scheme":
             parts.append(f"{value}")
-        elif choice_text(value) not in OFF_VALUES:
+        elif not is_off(key, value):
             parts.append(f"{key}={choice_text(value)}")
     return " ".join(parts)
 
@@ -88,6 +97,6 @@ def combination_of(row: dict, other_keys=()) -> str:
         if present(row.get("h_ratio")):
             parts.append(f"h/dx={short(float(row['h_ratio']))}")
     for key in other_keys:
-        if present(row.get(key)) and str(row[key]) not in OFF_VALUES:
+        if present(row.get(key)) and str(row[key]) not in OFF_VALUES and not is_off(key, row[key]):
             parts.append(f"{key}={short(row[key])}")
     return " ".join(parts)

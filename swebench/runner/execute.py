@@ -3,7 +3,9 @@ executor (local processes, this process, or Dask), store each row as it finishes
 
 from __future__ import annotations
 
+import logging
 import multiprocessing
+import os
 import pickle
 import signal
 import sys
@@ -26,6 +28,7 @@ from swebench.runner.worker import ERROR, error_row, init_worker, is_error, run_
 # -- running -------------------------------------------------------------------------------
 
 EXECUTORS = ("processes", "serial", "dask")
+LOG = logging.getLogger("swebench.run")
 
 
 def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int = 1,
@@ -68,6 +71,8 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
         for i, key in enumerate(keys):
             rows[i] = store.load(key, fields=resolved[i].save_fields)
     todo = [(i, runs[i], resolved[i], wheres[i]) for i in range(len(resolved)) if rows[i] is None]
+    if len(todo) > 1 and (executor == "processes" or (executor == "dask" and not scheduler)):
+        jobs = jobs_within_cores(jobs, max((full.threads for _, _, full, _ in todo), default=1))
     session = None
     if executor == "dask" and todo:
         from swebench.runner import dask_executor
@@ -104,6 +109,19 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
     df = pd.DataFrame(done, columns=column_order(done))
     OUTCOME.add_rows(df)
     return df
+
+
+def jobs_within_cores(jobs: int, threads: int, cores: int | None = None) -> int:
+    """The number of runs at a time such that threads x jobs <= cores (each run on its own
+    ``threads``): ``jobs`` when they fit, otherwise cores // threads (at least 1), with a
+    warning, so that threaded runs never oversubscribe the machine silently."""
+    cores = cores or os.cpu_count() or 1
+    if jobs == 1 or jobs * threads <= cores:
+        return jobs
+    fitted = max(1, cores // threads)
+    LOG.warning("jobs = %d runs of up to threads = %d would start %d threads on %d cores: running %d at a time "
+                "(threads x jobs <= cores)", jobs, threads, jobs * threads, cores, fitted)
+    return fitted
 
 
 def _run_parallel(todo, run_fn, jobs, specs, finish) -> None:
