@@ -176,3 +176,16 @@ def test_a_study_of_threaded_runs_does_not_oversubscribe(tmp_path, registry, mon
     assert list(df["status"]) == ["ok", "ok"]
     assert seen == [(2, os.getpid())] * 2
     assert any("would start 4 threads on 2 cores: running 1 at a time" in r.getMessage() for r in caplog.records)
+
+
+@two_threads
+def test_the_thread_benchmark_reports_wall_time_per_step_and_speedup(registry):
+    """``swebench bench --threads 2`` rows, on a small run (the combination above)."""
+    from swebench.analysis.bench import thread_speedups
+
+    rows = thread_speedups(registry, 2, budget=5e4, repeat=1, runs=(("dam-break", "sph-wb", 5000),))
+    assert [(r["benchmark"], r["threads"], r["cells"], r["steps"]) for r in rows] == \
+        [("thread_speedup", 1, 5000, 10), ("thread_speedup", 2, 5000, 10)]
+    assert rows[0]["speedup"] == 1.0
+    assert rows[1]["speedup"] == rows[0]["wall_per_step_s"] / rows[1]["wall_per_step_s"]
+    assert all(r["wall_per_step_s"] > 0 and r["cpu_per_step_s"] > 0 for r in rows)

@@ -21,6 +21,7 @@ import pandas as pd
 
 from swebench.core.config import RunConfig
 from swebench.core.errors import SwebenchError
+from swebench.core.scene import cell_grid
 from swebench.engine.simulate import max_rss_mb
 from swebench.runner import options
 from swebench.runner.run import run
@@ -259,10 +260,15 @@ def configure_parser(p) -> None:
     p.add_argument("--budget", type=float, default=2e7, metavar="PARTICLE_STEPS",
                    help="particle-steps per timing (default 2e7)")
     p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")
+    p.add_argument("--threads", type=options.positive_int, metavar="N",
+                   help="time only the threaded loops: rows thread_speedup of a 2D cell run of 102,400 cells and 1D "
+                        "runs of 10^5 particles and cells on 1 and on N threads (on a quiet machine)")
 
 
 def cmd_bench(args) -> int:
     registry, _ = options.registry_for(args)
+    if args.threads:
+        return print_thread_table(registry, args)
     sizes = tuple(args.sizes) + ((25600, 102400, 409600, 1000000) if args.full else ())
     table = Path(args.table)
     if not table.is_file():
@@ -270,6 +276,56 @@ def cmd_bench(args) -> int:
     df = run_benchmarks(registry, sizes=sizes, study_path=table, jobs=args.jobs, cold=not args.no_cold,
                         budget=args.budget, pyclaw=args.pyclaw,
                         order_sizes=tuple(args.sizes) if args.orders else ())
+    if args.output:
+        from swebench.runner.execute import write_csv
+
+        write_csv(df, args.output)
+    print(df.to_csv(index=False), end="")
+    return 0
+
+
+# -- threads (``swebench bench --threads N``) ------------------------------------------------
+
+#: The runs timed on 1 and on N threads: a 2D cell run of 320 x 320 = 102,400 cells, and 1D
+#: runs of 10^5 particles and cells (docs/architecture.md, "Threads").
+THREAD_RUNS = (("oblique-riemann-2d", "hydrostatic-upwind", 320), ("goutal-tf", "sph-wb", 100_000),
+               ("goutal-tf", "hydrostatic-upwind", 100_000))
+
+
+def thread_speedups(registry, threads: int, budget: float = 2e7, repeat: int = 2, runs=THREAD_RUNS) -> list[dict]:
+    """Rows ``thread_speedup``: each of ``runs`` (scene, scheme, n) on one thread and on
+    ``threads``, best of ``repeat``, as the process wall time per step of the time loop and
+    the loop's process CPU time per step (all threads: about ``threads`` times the wall
+    time on a quiet machine, less when other processes take the cores); ``speedup`` = wall
+    per step on one thread / wall per step on ``threads``. Meaningful on a quiet machine only."""
+    rows = []
+    for scene, scheme, n in runs:
+        cells = math.prod(cell_grid(registry.get("scene", scene).obj.domain, n)[0])
+        steps = max(10, int(budget / cells))
+        serial_wall = None
+        for count in (1, threads):
+            run(RunConfig(scene=scene, scheme=scheme, n=min(n, 64), steps=2, threads=count), registry)  # compile
+            results = [run(RunConfig(scene=scene, scheme=scheme, n=n, steps=steps, threads=count), registry)
+                       for _ in range(repeat)]
+            if not all(r.ok for r in results):
+                raise SwebenchError(f"the {scheme} run of the thread benchmark failed: "
+                                    f"{next(r.reason for r in results if not r.ok)}")
+            best = min(results, key=lambda r: r.cost["wall_loop"])
+            wall = best.cost["wall_loop"] / best.cost["steps"]
+            serial_wall = wall if count == 1 else serial_wall
+            rows.append({"benchmark": "thread_speedup", "scheme": scheme, "scene": scene, "n": n, "cells": cells,
+                         "threads": count, "steps": best.cost["steps"], "wall_per_step_s": wall,
+                         "cpu_per_step_s": best.cost["cpu_loop"] / best.cost["steps"],
+                         "ns_per_particle_step": best.cost["ns_per_particle_step"], "speedup": serial_wall / wall})
+    return rows
+
+
+def print_thread_table(registry, args) -> int:
+    """``swebench bench --threads N``: the thread_speedup rows as CSV (and in ``--output``)."""
+    df = pd.DataFrame(thread_speedups(registry, args.threads, args.budget))
+    df["commit"] = commit()
+    df["machine"] = machine()
+    df["numba"] = numba.__version__
     if args.output:
         from swebench.runner.execute import write_csv
 
