@@ -100,16 +100,16 @@ def test_threaded_1d_variants_equal_the_serial_loop_bit_for_bit(registry, config
 
 
 @two_threads
-@pytest.mark.slow
-def test_a_threaded_run_fails_at_the_serial_runs_cell():
-    """The first bad cell is found in the cells' order, whichever thread met it: a run that
-    fails reports the serial run's place, time and reason."""
-    from swebench.core.registry import load_registry
-
-    registry = load_registry()
-    serial, threaded = serial_and_threaded(registry, scene="oblique-riemann-2d", scheme="hydrostatic-upwind",
-                                           n=40, cfl=2.0, steps=200)
-    assert serial.status == "failed"
+@pytest.mark.parametrize("config", [
+    dict(scene="dam-break", scheme="sph-wb", n=5000, cfl=1.9, steps=200),  # fails in the second of three chunks
+    pytest.param(dict(scene="oblique-riemann-2d", scheme="hydrostatic-upwind", n=40, cfl=2.0, steps=200),
+                 marks=pytest.mark.slow),
+], ids=lambda c: c["scheme"])
+def test_a_threaded_run_fails_at_the_serial_runs_particle_or_cell(registry, config):
+    """The first bad particle (cell) is found in their order, whichever thread met it: a
+    run that fails reports the serial run's place, time and reason."""
+    serial, threaded = serial_and_threaded(registry, **config)
+    assert serial.status == "failed" and "negative depth" in serial.reason
     assert (serial.reason, serial.fail_x) == (threaded.reason, threaded.fail_x)
     assert serial.diagnostics == threaded.diagnostics
 
@@ -189,3 +189,22 @@ def test_the_thread_benchmark_reports_wall_time_per_step_and_speedup(registry):
     assert rows[0]["speedup"] == 1.0
     assert rows[1]["speedup"] == rows[0]["wall_per_step_s"] / rows[1]["wall_per_step_s"]
     assert all(r["wall_per_step_s"] > 0 and r["cpu_per_step_s"] > 0 for r in rows)
+
+
+@two_threads
+def test_swebench_run_threads_sets_every_run(tmp_path, monkeypatch):
+    """``swebench run STUDY --threads 2``: every row has threads = 2 and ran on two threads;
+    ``--threads 0`` is refused by the command line (exit 2)."""
+    import pandas as pd
+
+    from swebench.cli.main import main
+
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "one.toml"
+    path.write_text('name = "one"\n[[sweep]]\nscene = "dam-break"\nscheme = "sph-wb"\nn = 5000\nsteps = 2\n')
+    assert main(["run", str(path), "--threads", "2", "--no-store", "-q", "-o", str(tmp_path / "one.csv")]) == 0
+    row = pd.read_csv(tmp_path / "one.csv").iloc[0]
+    assert (row["threads"], row["loop_threads"], row["status"]) == (2, 2, "ok")
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", str(path), "--threads", "0", "--no-store"])
+    assert exit_.value.code == 2

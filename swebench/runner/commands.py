@@ -25,6 +25,8 @@ def run_from_args(args, run_fn=None, store_folder: str = "runs"):
     study = load_study(args.study)
     if args.save_fields:
         study.runs = [replace(config, save_fields=True) for config in study.runs]
+    if getattr(args, "threads", None):  # swebench run --threads N: every run's loop on N threads
+        study.runs = [replace(config, threads=args.threads) for config in study.runs]
     registry, plugins = options.registry_for(args, study)
     store = None if args.no_store else ResultStore(Path(args.results) / study.name / store_folder)
     df = run_study(study, registry, run_fn=run_fn, jobs=args.jobs, progress=not args.quiet, plugins=plugins, store=store,
@@ -35,6 +37,9 @@ def run_from_args(args, run_fn=None, store_folder: str = "runs"):
 def configure_run(p) -> None:
     options.add_run_options(p)
     p.add_argument("-o", "--output", metavar="CSV", help="default: results/<study name>.csv")
+    p.add_argument("--threads", type=options.positive_int, metavar="N",
+                   help="run each run's time loop on N threads (sets the run key threads of every run; "
+                        "-j is lowered so that threads x jobs <= cores)")
 
 
 def cmd_run(args) -> int:
