@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+from dataclasses import replace
 
 import numba
 import numpy as np
@@ -130,6 +131,17 @@ def test_more_threads_than_cores_and_threads_of_a_serial_scheme_are_refused(regi
     peer = RunConfig.from_dict({"scene": "dam-break", "scheme": "pyclaw-augmented", "n": 10, "threads": 2})
     with pytest.raises(ConfigError, match=r"scheme 'pyclaw-augmented' runs on one thread; use threads = 1.*sph-wb"):
         peer.resolve(registry)
+
+
+def test_more_threads_than_numba_starts_are_refused_before_compiling(monkeypatch):
+    """NUMBA_NUM_THREADS below the cores (set in the environment) bounds threads too."""
+    from swebench.engine.simulate import thread_flags
+
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
+    config = RunConfig.from_dict({"scene": "dam-break", "scheme": "sph-wb", "n": 10, "threads": 2})
+    with pytest.raises(ConfigError, match=r"threads = 2, but Numba starts at most 1 threads here \(NUMBA_NUM_THREADS\)"):
+        thread_flags(config)
+    assert thread_flags(replace(config, threads=1)) == {"PARALLEL": False}
 
 
 def test_threads_are_named_in_labels_only_when_not_one():
