@@ -114,3 +114,95 @@ def fused_sph_nearest(h, q, z, w_minus, w_plus, steps, g, cfl, q_in, h_out):
             s = g * (ma - 2.0 * xbar * Hi * mb) + 2.0 * g * Hi * Hi * xbar * (1.0 - xt) * s1
             h[i] -= 2.0 * dt * mass
             q[i] += -2.0 * dt * mom + dt * s
+
+
+# -- two dimensions --------------------------------------------------------------------------
+# The hydrostatic upwind scheme on Cartesian cells (docs/numerics.md, "Two dimensions on
+# cells") with the generated loop's defaults (HLL, upwind pair, Berthon-Foucher source, the
+# Euler step), on a wet box with transmissive left and right edges and walls at the bottom and
+# top (the scene leveque-hump-2d). Fields are (nx + 2, ny + 2) arrays with one ghost layer.
+# The generated loop rotates each face's state into its normal (``_rotated_flux.py``); along
+# the axes the rotation is exact, so here the x-faces take HLL on (H, H u) and the y-faces on
+# (H, H v), the tangential velocity carried upwind by the mass flux, written out.
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _hll_upwind_face(Hl, Hr, Xl, Xr, ul, ur, vl, vr, cl, cr, g):
+    """HLL (Davis speeds) on W = (H, H u_n) from the normal velocities u and the sound speeds c,
+    the tangential velocity v upwind: (X f_h, X f_n, X f_t, X, H) with (X, H) of the side the
+    mass flux leaves."""
+    sl = min(ul - cl, ur - cr)
+    sr = max(ul + cl, ur + cr)
+    wl, wr = Hl * ul, Hr * ur
+    if sl >= 0.0:
+        f1, f2 = wl, wl * ul + 0.5 * g * Hl * Hl
+    elif sr <= 0.0:
+        f1, f2 = wr, wr * ur + 0.5 * g * Hr * Hr
+    else:
+        inv = 1.0 / (sr - sl)
+        f1 = (sr * wl - sl * wr + sl * sr * (Hr - Hl)) * inv
+        f2 = (sr * (wl * ul + 0.5 * g * Hl * Hl) - sl * (wr * ur + 0.5 * g * Hr * Hr) + sl * sr * (wr - wl)) * inv
+    if f1 > 0.0:
+        return Xl * f1, Xl * f2, Xl * (f1 * vl), Xl, Hl
+    return Xr * f1, Xr * f2, Xr * (f1 * vr), Xr, Hr
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _ghosts_2d(h, qx, qy):
+    """Transmissive left and right (copies), walls at the bottom and top (v reversed)."""
+    nx, ny = h.shape[0] - 2, h.shape[1] - 2
+    for j in range(1, ny + 1):
+        for ghost, edge in ((0, 1), (nx + 1, nx)):
+            h[ghost, j], qx[ghost, j], qy[ghost, j] = h[edge, j], qx[edge, j], qy[edge, j]
+    for i in range(1, nx + 1):
+        for ghost, edge in ((0, 1), (ny + 1, ny)):
+            h[i, ghost], qx[i, ghost], qy[i, ghost] = h[i, edge], qx[i, edge], -qy[i, edge]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fused_hydrostatic_upwind_2d(h, qx, qy, z, dx, dy, steps, g, cfl):
+    """``steps`` steps of dt = cfl min(dx / a_x, dy / a_y) on the (nx + 2, ny + 2) fields
+    (ghosts of z set by the caller), in place: per step the ghosts, each cell's (H, X, u, v,
+    sqrt(gH)) once, the fluxes of the x-faces and of the y-faces, and the cell update with the
+    source of each axis."""
+    nx, ny = h.shape[0] - 2, h.shape[1] - 2
+    prim = np.zeros((5, nx + 2, ny + 2))
+    H, X, U, V, C = prim[0], prim[1], prim[2], prim[3], prim[4]
+    fx = np.zeros((5, nx + 1, ny + 2))  # x-face (i, j) between cells (i, j) and (i + 1, j)
+    fy = np.zeros((5, nx + 2, ny + 1))  # y-face (i, j) between cells (i, j) and (i, j + 1)
+    for _ in range(steps):
+        _ghosts_2d(h, qx, qy)
+        for i in range(nx + 2):
+            for j in range(ny + 2):
+                Hi = h[i, j] + z[i, j]
+                H[i, j] = Hi
+                X[i, j] = h[i, j] / Hi
+                U[i, j] = qx[i, j] / h[i, j]
+                V[i, j] = qy[i, j] / h[i, j]
+                C[i, j] = math.sqrt(g * Hi)
+        ax = 0.0
+        for i in range(nx + 1):
+            for j in range(1, ny + 1):
+                ax = max(ax, abs(U[i, j]) + C[i, j], abs(U[i + 1, j]) + C[i + 1, j])
+                fx[0, i, j], fx[1, i, j], fx[2, i, j], fx[3, i, j], fx[4, i, j] = _hll_upwind_face(
+                    H[i, j], H[i + 1, j], X[i, j], X[i + 1, j], U[i, j], U[i + 1, j], V[i, j], V[i + 1, j],
+                    C[i, j], C[i + 1, j], g)
+        ay = 0.0
+        for i in range(1, nx + 1):
+            for j in range(ny + 1):
+                ay = max(ay, abs(V[i, j]) + C[i, j], abs(V[i, j + 1]) + C[i, j + 1])
+                # Normal (0, 1), tangent (-1, 0): the tangential velocity is -u, f_qx = -f_t.
+                f_h, f_n, f_t, x_f, H_f = _hll_upwind_face(
+                    H[i, j], H[i, j + 1], X[i, j], X[i, j + 1], V[i, j], V[i, j + 1], -U[i, j], -U[i, j + 1],
+                    C[i, j], C[i, j + 1], g)
+                fy[0, i, j], fy[1, i, j], fy[2, i, j], fy[3, i, j], fy[4, i, j] = f_h, -f_t, f_n, x_f, H_f
+        dt = min(cfl * dx / ax, cfl * dy / ay)
+        lx, ly = dt / dx, dt / dy
+        for i in range(1, nx + 1):
+            for j in range(1, ny + 1):
+                Hi, Xi = H[i, j], X[i, j]
+                sx = 0.5 * g * Hi * (fx[4, i, j] * (fx[3, i, j] - Xi) - fx[4, i - 1, j] * (fx[3, i - 1, j] - Xi))
+                sy = 0.5 * g * Hi * (fy[4, i, j] * (fy[3, i, j] - Xi) - fy[4, i, j - 1] * (fy[3, i, j - 1] - Xi))
+                h[i, j] = h[i, j] - (lx * (fx[0, i, j] - fx[0, i - 1, j]) + ly * (fy[0, i, j] - fy[0, i, j - 1]))
+                qx[i, j] = qx[i, j] - lx * (fx[1, i, j] - fx[1, i - 1, j]) + lx * sx - ly * (fy[1, i, j] - fy[1, i, j - 1])
+                qy[i, j] = qy[i, j] - ly * (fy[2, i, j] - fy[2, i, j - 1]) + ly * sy - lx * (fx[2, i, j] - fx[2, i - 1, j])
