@@ -225,3 +225,41 @@ def test_bench_orders_times_each_scheme_at_both_orders():
                                   "fwave-bernoulli"}
     assert (second.ratio_to_first_order.astype(float) > 1.0).all()
     assert set(orders[orders.order == 1].scheme) >= {"sph-fwave", "sph-fwave-bernoulli"}
+
+
+# -- two dimensions ------------------------------------------------------------------------
+
+def test_fused_2d_loop_computes_what_the_generated_2d_loop_computes(registry):
+    # 120 steps: the pulse has reached the hump, so both axes' fluxes and sources are at work.
+    from swebench.analysis.bench import SCENE_2D, fused_2d_state
+    from swebench.engine.fused import fused_hydrostatic_upwind_2d
+
+    h, qx, qy, z, dx, dy, g = fused_2d_state(registry, 40)
+    fused_hydrostatic_upwind_2d(h, qx, qy, z, dx, dy, 120, g, 0.45)
+    engine = run(RunConfig(scene=SCENE_2D, scheme="hydrostatic-upwind", n=40, steps=120), registry)
+    shape = (h.shape[0] - 2, h.shape[1] - 2)
+    assert np.abs(qy).max() > 1e-4  # the y-momentum is not trivially zero
+    for generated, fused in ((engine.fields.h, h), (engine.fields.q, qx), (engine.fields.hv, qy)):
+        assert np.abs(generated.reshape(shape) - fused[1:-1, 1:-1]).max() < 1e-13
+
+
+def test_bench_2d_rows_give_cell_and_pair_costs_against_the_fused_2d_loop_and_1d(registry):
+    from swebench.analysis.bench import bench_2d
+
+    rows = pd.DataFrame(bench_2d(registry, sizes=(20,), schemes=("hydrostatic-upwind",), budget=2e3, repeat=1))
+    assert list(rows.benchmark) == ["fused_reference_2d", "step_cost_2d", "step_cost_1d"]
+    fused, two, one = (rows.iloc[k] for k in range(3))
+    assert fused.cells == two.cells == one.n == 20 * 10 and list(rows.dimension) == [2, 2, 1]
+    # Faces per cell: (21 * 10 + 20 * 11) / 200 in 2D, (n + 1) / n in 1D.
+    assert fused.pairs_per_particle == two.pairs_per_particle == 2.15 and one.pairs_per_particle == 1.005
+    assert two.ns_per_pair_step == pytest.approx(two.ns_per_particle_step / 2.15, rel=1e-12)
+    assert two.ratio_to_fused == pytest.approx(two.ns_per_particle_step / fused.ns_per_particle_step, rel=1e-12)
+    assert two.ratio_2d_to_1d_per_pair == pytest.approx(two.ns_per_pair_step / one.ns_per_pair_step, rel=1e-12)
+
+
+def test_bench_2d_names_a_scheme_it_cannot_run(registry):
+    from swebench.analysis.bench import step_cost_2d
+    from swebench.core.errors import SwebenchError
+
+    with pytest.raises(SwebenchError, match=r"--schemes-2d no-such-scheme: scheme 'no-such-scheme' cannot run"):
+        step_cost_2d(registry, "no-such-scheme", 20)

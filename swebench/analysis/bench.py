@@ -7,6 +7,7 @@ not used for performance; this is the place.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import platform
@@ -140,6 +141,106 @@ def fused_reference_cost(n: int, budget: float = 2e7, repeat: int = 3, scheme: s
             "wall_setup": 0.0, "memory_mb": 5 * n * 8 / 2**20, "max_rss_mb": max_rss_mb()}
 
 
+#: The 2D rows' scene: LeVeque's pulse over the elliptic hump (a 2:1 box, n cells along x):
+#: after the first steps both axes' fluxes and sources work, as in the fused 2D loop.
+SCENE_2D = "leveque-hump-2d"
+#: ``--schemes-2d``'s default; a particle scheme with a 2D loop (sph-wb) takes the same rows.
+SCHEMES_2D = ("hydrostatic-upwind", "hydrostatic-reconstruction")
+#: Which hand-fused 2D loop each scheme is measured against.
+FUSED_2D_FOR = {"hydrostatic-upwind": "hand-fused hydrostatic-upwind 2d"}
+
+
+def fused_2d_state(registry, n: int):
+    """The fused 2D loop's fields for SCENE_2D at n cells along its longest side: h, qx, qy, z
+    as (nx + 2, ny + 2) arrays whose ghosts copy the edge cells, and dx, dy, g."""
+    from swebench.core.scene import cell_grid
+
+    scene = registry.get("scene", SCENE_2D).obj
+    (nx, ny), (dx, dy), (xc, yc) = cell_grid(scene.domain, n)
+    x, y = np.meshgrid(xc, yc, indexing="ij")
+    fields = scene.initial_state(x.ravel(), y.ravel())
+    h, qx, qy, z = (np.pad(np.asarray(a, dtype=float).reshape(nx, ny), 1, mode="edge") for a in fields)
+    return h, qx, qy, z, dx, dy, scene.g
+
+
+def per_pair(row: dict) -> float:
+    """ns per pair (face) and step of a step-cost row."""
+    return row["ns_per_particle_step"] / row["pairs_per_particle"]
+
+
+def fused_reference_cost_2d(registry, n: int, budget: float = 2e7, repeat: int = 3) -> dict:
+    """Cost per cell-step of the hand-fused 2D hydrostatic upwind loop on SCENE_2D (n cells
+    along x, cfl 0.45): the 2D floor, as :func:`fused_reference_cost` is the 1D one."""
+    from swebench.engine.fused import fused_hydrostatic_upwind_2d
+
+    h, qx, qy, z, dx, dy, g = fused_2d_state(registry, n)
+    nx, ny = h.shape[0] - 2, h.shape[1] - 2
+    cells = nx * ny
+    steps = steps_for(cells, budget)
+    fused_hydrostatic_upwind_2d(h.copy(), qx.copy(), qy.copy(), z, dx, dy, 2, g, 0.45)  # compile/load once
+    best = math.inf
+    for _ in range(repeat):
+        state = h.copy(), qx.copy(), qy.copy()
+        start = time.perf_counter()
+        fused_hydrostatic_upwind_2d(*state, z, dx, dy, steps, g, 0.45)
+        best = min(best, time.perf_counter() - start)
+    faces = ((nx + 1) * ny + nx * (ny + 1)) / cells
+    row = {"benchmark": "fused_reference_2d", "scheme": FUSED_2D_FOR["hydrostatic-upwind"], "dimension": 2, "n": n,
+           "cells": cells, "h_ratio": "", "pairs_per_particle": faces, "steps": steps,
+           "ns_per_particle_step": 1e9 * best / (cells * steps), "wall_setup": 0.0,
+           "memory_mb": 19 * (nx + 2) * (ny + 2) * 8 / 2**20, "max_rss_mb": max_rss_mb()}
+    row["ns_per_pair_step"] = per_pair(row)
+    return row
+
+
+def step_cost_2d(registry, scheme: str, n: int, budget: float = 2e7, repeat: int = 3) -> list[dict]:
+    """The generated 2D loop of ``scheme`` on SCENE_2D at n along x (row ``step_cost_2d``,
+    per cell or particle and step, and per pair), and the same scheme's 1D loop on the 1D
+    bench scene with as many cells or particles (row ``step_cost_1d``): the 2D row's
+    ``ratio_2d_to_1d_per_pair`` is what a pair costs in 2D over what it costs in 1D."""
+    config = RunConfig(scene=SCENE_2D, scheme=scheme, n=n, steps=5)
+    try:
+        probe = run(config, registry)  # compile or load once; its size gives the steps
+    except SwebenchError as exc:
+        raise SwebenchError(f"bench --schemes-2d {scheme}: scheme {scheme!r} cannot run the 2D scene "
+                            f"{SCENE_2D!r}: {exc}") from None
+    size = probe.fields.h.size
+    best = None
+    for _ in range(repeat):
+        result = run(dataclasses.replace(config, steps=steps_for(size, budget)), registry)
+        if not result.ok:
+            raise RuntimeError(f"benchmark run failed: {result.reason}")
+        if best is None or result.cost["ns_per_particle_step"] < best.cost["ns_per_particle_step"]:
+            best = result
+    cost = best.cost
+    row = {"benchmark": "step_cost_2d", "scheme": scheme, "dimension": 2, "n": n, "cells": size, "h_ratio": "",
+           "pairs_per_particle": round(cost["pairs_per_particle"], 3), "steps": cost["steps"],
+           "ns_per_particle_step": cost["ns_per_particle_step"], "wall_setup": cost["wall_setup"],
+           "memory_mb": cost["memory_mb"], "max_rss_mb": cost["max_rss_mb"]}
+    row["ns_per_pair_step"] = cost["ns_per_particle_step"] / cost["pairs_per_particle"]
+    line = dict(step_cost(registry, scheme, size, budget=budget, repeat=repeat), benchmark="step_cost_1d",
+                dimension=1, cells=size)
+    line["ns_per_pair_step"] = per_pair(line)
+    row["ratio_2d_to_1d_per_pair"] = row["ns_per_pair_step"] / line["ns_per_pair_step"]
+    return [row, line]
+
+
+def bench_2d(registry, sizes=(50, 100, 200, 400), schemes=SCHEMES_2D, budget: float = 2e7,
+             repeat: int = 3) -> list[dict]:
+    """The 2D rows at each n: the fused 2D loop, then each scheme's 2D and 1D rows; a scheme
+    with a fused 2D loop gets ``ratio_to_fused`` (its cell-step over the fused one's)."""
+    rows = []
+    for n in sizes:
+        fused = fused_reference_cost_2d(registry, n, budget, repeat)
+        rows.append(fused)
+        for scheme in schemes:
+            two, one = step_cost_2d(registry, scheme, n, budget, repeat)
+            if scheme in FUSED_2D_FOR:
+                two["ratio_to_fused"] = two["ns_per_particle_step"] / fused["ns_per_particle_step"]
+            rows += [two, one]
+    return rows
+
+
 def table_wall_time(study_path: Path, jobs: int, cold: bool) -> dict:
     """Wall time of ``swebench table`` in a fresh process (with a fresh cache if ``cold``)."""
     env = dict(os.environ)
@@ -191,7 +292,9 @@ def progress_line(row: dict) -> str:
     if row.get("h_ratio", ""):
         parts.append(f"h/dx={row['h_ratio']}")
     ns, wall = row.get("ns_per_particle_step", ""), row.get("wall_s", "")
-    if isinstance(ns, (int, float)):
+    if isinstance(ns, (int, float)) and row.get("dimension") == 2:
+        parts.append(f"{ns:.4g} ns per cell-step, {row['ns_per_pair_step']:.4g} ns per pair-step")
+    elif isinstance(ns, (int, float)):
         parts.append(f"{ns:.4g} ns per particle-step")
     elif isinstance(wall, (int, float)):
         parts.append(f"{wall:.4g} s")
@@ -200,9 +303,11 @@ def progress_line(row: dict) -> str:
 
 def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios=(1.0, 1.5, 2.0, 3.0),
                    study_path: Path | None = None, jobs: int | None = None, cold: bool = True,
-                   budget: float = 2e7, pyclaw: bool = False, order_sizes=()) -> pd.DataFrame:
+                   budget: float = 2e7, pyclaw: bool = False, order_sizes=(), sizes_2d=(),
+                   schemes_2d=SCHEMES_2D) -> pd.DataFrame:
     """The benchmark table: step costs per scheme and N, against the fused loop, per h/dx,
-    and the paper table's wall time (warm, and cold if asked)."""
+    the paper table's wall time (warm, and cold if asked), and the 2D rows at ``sizes_2d``
+    (:func:`bench_2d`)."""
     rows = []
 
     def add(*measured):
@@ -221,6 +326,8 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
         add(step_cost(registry, "sph-wb", 200, h_ratio=ratio, budget=budget))
     for n in order_sizes:
         add(*order_costs(registry, n, budget))
+    if sizes_2d:
+        add(*bench_2d(registry, sizes_2d, schemes_2d, budget))
     if pyclaw:
         add(*peer_comparison(registry))
     if study_path is not None:
@@ -232,15 +339,26 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
     fused = {(r.scheme, r.n): r.ns_per_particle_step for r in df[df.benchmark == "fused_reference"].itertuples()}
     fv_floor = FUSED_FOR["hydrostatic-upwind"]
     # Against the same scheme's fused loop, and against the fused FV loop (the cheaper scheme).
+    given = df["ratio_to_fused"] if "ratio_to_fused" in df else pd.Series("", index=df.index)  # the 2D rows'
     df["ratio_to_fused"] = [r.ns_per_particle_step / fused[(FUSED_FOR[r.scheme], r.n)]
-                            if r.benchmark == "step_cost" and r.h_ratio == "" and r.scheme in FUSED_FOR else ""
-                            for r in df.itertuples()]
+                            if r.benchmark == "step_cost" and r.h_ratio == "" and r.scheme in FUSED_FOR
+                            else ("" if pd.isna(mine) else mine) for r, mine in zip(df.itertuples(), given)]
     df["ratio_to_fused_fv"] = [r.ns_per_particle_step / fused[(fv_floor, r.n)]
                                if r.benchmark == "step_cost" and r.h_ratio == "" else "" for r in df.itertuples()]
     df["commit"] = commit()
     df["machine"] = machine()
     df["numba"] = numba.__version__
     return df
+
+
+def scheme_names(text: str) -> tuple[str, ...]:
+    """``--schemes-2d``: scheme names separated by commas."""
+    names = tuple(part.strip() for part in text.split(",") if part.strip())
+    if not names:
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"expected scheme names separated by commas, got {text!r}")
+    return names
 
 
 def configure_parser(p) -> None:
@@ -258,18 +376,30 @@ def configure_parser(p) -> None:
                         "ratio_to_first_order)")
     p.add_argument("--budget", type=float, default=2e7, metavar="PARTICLE_STEPS",
                    help="particle-steps per timing (default 2e7)")
+    p.add_argument("--dimension", choices=("1", "2", "all"), default="1",
+                   help="which rows: 1 (default: the 1D rows and the table), 2 (the 2D rows only: fused 2D loop, "
+                        "each --schemes-2d in 2D and in 1D at as many cells, per pair), or all")
+    p.add_argument("--sizes-2d", type=options.sizes, default=(50, 100, 200, 400), metavar="N,N,...",
+                   help=f"cells along the longest side of {SCENE_2D} for the 2D rows (default 50,100,200,400; "
+                        "--full adds 800,1414: 10^6 cells)")
+    p.add_argument("--schemes-2d", type=scheme_names, default=SCHEMES_2D, metavar="NAME,NAME,...",
+                   help=f"schemes timed in 2D (default {','.join(SCHEMES_2D)})")
     p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")
 
 
 def cmd_bench(args) -> int:
     registry, _ = options.registry_for(args)
+    one, two = args.dimension in ("1", "all"), args.dimension in ("2", "all")
     sizes = tuple(args.sizes) + ((25600, 102400, 409600, 1000000) if args.full else ())
+    sizes_2d = tuple(args.sizes_2d) + ((800, 1414) if args.full else ())
     table = Path(args.table)
-    if not table.is_file():
+    if one and not table.is_file():
         raise SwebenchError(f"--table {args.table}: no such study file (run from the project folder or give a path)")
-    df = run_benchmarks(registry, sizes=sizes, study_path=table, jobs=args.jobs, cold=not args.no_cold,
-                        budget=args.budget, pyclaw=args.pyclaw,
-                        order_sizes=tuple(args.sizes) if args.orders else ())
+    df = run_benchmarks(registry, sizes=sizes if one else (), neighbour_ratios=(1.0, 1.5, 2.0, 3.0) if one else (),
+                        study_path=table if one else None, jobs=args.jobs, cold=not args.no_cold,
+                        budget=args.budget, pyclaw=args.pyclaw and one,
+                        order_sizes=tuple(args.sizes) if args.orders and one else (),
+                        sizes_2d=sizes_2d if two else (), schemes_2d=tuple(args.schemes_2d))
     if args.output:
         from swebench.runner.execute import write_csv
 
