@@ -255,8 +255,8 @@ def test_a_2d_run_too_big_for_the_memory_is_refused_before_it_allocates(monkeypa
     from swebench.engine import memory
 
     monkeypatch.setattr(memory, "available_bytes", lambda: 100 * 2**20)
-    with pytest.raises(ConfigError, match=r"n = 2000 gives 2000 x 1000 cells, which need about 673 MB, more than "
-                                          r"the 100 MB of memory available"):
+    # 2002 x 1002 cells with their ghost layer, 23 words each, twice that while set up.
+    with pytest.raises(ConfigError, match=r"n = 2000 needs about 704 MB .* more than the 100 MB of memory available"):
         run2d("leveque-hump-2d", n=2000, steps=1)
 
 

@@ -78,16 +78,11 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     return _result(config, scene, fields, diag, cost, grid, h0, area)
 
 
-#: Words per cell of the 2D loop's arrays: U, NEW (3 each), P (6), FX, FY (5 each), z, and
-#: START (3) with a multi-stage integrator; the set-up's temporaries are in PEAK_FACTOR.
-WORDS_PER_CELL_2D = 22
-
-
 def check_memory_2d(nx: int, ny: int, stages: int, n: int) -> None:
     """Refuse, before it allocates, a 2D run whose arrays do not fit in the available memory
-    (the 1D estimate of the runner counts n cells, not n_x n_y)."""
-    cells = (nx + 2) * (ny + 2)
-    loop = memory.WORD * cells * (WORDS_PER_CELL_2D + (3 if stages > 1 else 0))
+    (the runner's check gives the same estimate, ``memory.cell_bytes_2d``; this one also
+    guards a direct call of the simulator)."""
+    loop = memory.cell_bytes_2d(nx, ny, stages)
     available = memory.available_bytes()
     if available is not None and memory.PEAK_FACTOR * loop > available:
         raise ConfigError(f"run: n = {n} gives {nx} x {ny} cells, which need about "

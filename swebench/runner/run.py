@@ -53,20 +53,7 @@ def check_memory(config: RunConfig, registry, where: str = "run") -> None:
     than the system has available (names are checked later, by resolve)."""
     from swebench.engine import memory
 
-    try:
-        scheme = registry.get("scheme", config.scheme).obj
-        kernel = config.kernel or scheme.defaults.get("kernel")
-        support = getattr(registry.get("kernel", kernel).obj, "support", None) if kernel else 0.0
-    except SwebenchError:  # an unknown name: resolve() reports it
-        return
-    if support is None:
-        return
-    def chosen(key, default):  # the run's value, or its scheme's default
-        value = getattr(config, key)
-        return scheme.defaults.get(key, default) if value is None else value
-
-    jitter = chosen("jitter", 0.0) if chosen("layout", "uniform") == "jittered" else 0.0
-    loop = memory.loop_bytes(scheme.discretisation, config.n, support, chosen("h_ratio", 1.0), jitter)
+    loop = estimate_loop_bytes(config, registry)
     available = memory.available_bytes()
     if loop is None or available is None or memory.PEAK_FACTOR * loop <= available:
         return
@@ -74,6 +61,38 @@ def check_memory(config: RunConfig, registry, where: str = "run") -> None:
                       f"({loop / 2**20:,.0f} MB of arrays in the time loop of scheme {config.scheme!r}, "
                       f"{memory.PEAK_FACTOR:g}x that while it is set up), more than the "
                       f"{available / 2**20:,.0f} MB of memory available (MemAvailable); use a smaller n")
+
+
+def estimate_loop_bytes(config: RunConfig, registry) -> int | None:
+    """The bytes of the arrays the run's time loop will be given (``memory.loop_bytes``: the
+    scheme's discretisation, the scene's box, the integrator's stages, second order), or
+    None if a name is unknown (resolve reports it) or the scheme is a third party's."""
+    from swebench.engine import memory
+
+    try:
+        scheme = registry.get("scheme", config.scheme).obj
+        kernel = config.kernel or scheme.defaults.get("kernel")
+        support = getattr(registry.get("kernel", kernel).obj, "support", None) if kernel else 0.0
+    except SwebenchError:  # an unknown name: resolve() reports it
+        return None
+    if support is None:
+        return None
+
+    def chosen(key, default):  # the run's value, or its scheme's default
+        value = getattr(config, key)
+        return scheme.defaults.get(key, default) if value is None else value
+
+    layout = chosen("layout", "uniform")
+    jitter = chosen("jitter", 0.0) if layout in ("jittered", "hexagonal") else 0.0
+    try:
+        stages = registry.get("integrator", chosen("integrator", "euler")).obj.stages
+        reconstruct = registry.get("reconstruction", chosen("reconstruction", "none")).properties["order"] > 1
+        extent = registry.get("scene", config.scene).obj.domain.extent
+    except SwebenchError:
+        return None
+    return memory.loop_bytes(scheme.discretisation, config.n, support, chosen("h_ratio", 1.0), jitter or 0.0,
+                             stages=stages, reconstruct=reconstruct, extent=extent,
+                             layout="hexagonal" if layout == "hexagonal" else "square")
 
 
 # -- plugins that raise ---------------------------------------------------------------------
