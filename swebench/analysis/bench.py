@@ -241,6 +241,59 @@ def bench_2d(registry, sizes=(50, 100, 200, 400), schemes=SCHEMES_2D, budget: fl
     return rows
 
 
+#: ``--setup-2d``: particles along each side of the unit square (10^4 ... 10^6 particles), the
+#: layouts, and the kernel and h/dx (12 pairs per particle on the square lattice).
+SETUP_2D_SIZES = (100, 316, 1000)
+SETUP_2D_LAYOUTS = {"square": ("square", 0.0), "hexagonal": ("hexagonal", 0.0), "jittered": ("square", 0.3)}
+SETUP_2D_KERNEL, SETUP_2D_H_RATIO = "cubic-spline", 1.5
+
+
+def setup_2d_costs(registry, sizes=SETUP_2D_SIZES, layouts=tuple(SETUP_2D_LAYOUTS), repeat: int = 1) -> list[dict]:
+    """Rows ``setup_2d``: the 2D particle set-up of the unit square with walls at n along a
+    side, per stage (the lattice and its volumes, the ghosts, the neighbour search, the pairs'
+    geometry and kernel coefficients), in process CPU seconds (``cpu_*``, which other processes
+    inflate far less than wall time) and wall seconds (``wall_s``: all stages), best of ``repeat``.
+    ``sys_s`` is the kernel's share of the CPU time: mostly first touches of fresh memory,
+    which on a virtual machine can cost more than the arithmetic."""
+    from swebench.core.geometry import Domain
+    from swebench.engine import particles2d as p2
+    from swebench.engine.particles import kernel_pairs
+
+    kernel = registry.get("kernel", SETUP_2D_KERNEL).obj
+    unit, walls = Domain((0.0, 0.0), (1.0, 1.0)), dict(left="wall", right="wall", bottom="wall", top="wall")
+    p2.setup(unit, walls, 10, kernel, SETUP_2D_H_RATIO, jitter=0.1, name=SETUP_2D_KERNEL)  # compile/load once
+    rows = []
+    for layout in layouts:
+        lattice, jitter = SETUP_2D_LAYOUTS[layout]
+        for n in sizes:
+            best = None
+            for _ in range(repeat):
+                clock, wall, start = [time.process_time()], time.perf_counter(), os.times()
+                particles = p2.lattice(unit, n, lattice, jitter)
+                clock.append(time.process_time())
+                radius = kernel.support * SETUP_2D_H_RATIO * particles.spacing
+                ghosted = p2.with_ghosts(particles, unit, walls, radius)
+                clock.append(time.process_time())
+                left, right = p2.neighbour_pairs(ghosted.positions, ghosted.is_ghost, radius)
+                clock.append(time.process_time())
+                dkernel = p2.kernel_derivative(kernel, SETUP_2D_H_RATIO * particles.spacing, SETUP_2D_KERNEL)
+                pairs = kernel_pairs(ghosted.positions, ghosted.volume, left, right, dkernel)
+                clock.append(time.process_time())
+                stages = [float(b - a) for a, b in zip(clock, clock[1:])]
+                row = {"benchmark": "setup_2d", "scheme": layout, "dimension": 2, "n": n,
+                       "particles": ghosted.real.stop, "ghosts": ghosted.ghost.size,
+                       "pairs_per_particle": pairs.left.size / ghosted.real.stop,
+                       "cpu_lattice_volumes": stages[0], "cpu_ghosts": stages[1], "cpu_neighbour_search": stages[2],
+                       "cpu_pairs": stages[3], "cpu_s": sum(stages), "sys_s": os.times().system - start.system,
+                       "wall_s": time.perf_counter() - wall,
+                       "max_rss_mb": max_rss_mb()}
+                del particles, ghosted, left, right, pairs
+                if best is None or row["cpu_s"] < best["cpu_s"]:
+                    best = row
+            rows.append(best)
+    return rows
+
+
 def table_wall_time(study_path: Path, jobs: int, cold: bool) -> dict:
     """Wall time of ``swebench table`` in a fresh process (with a fresh cache if ``cold``)."""
     env = dict(os.environ)
@@ -292,6 +345,8 @@ def progress_line(row: dict) -> str:
     if row.get("h_ratio", ""):
         parts.append(f"h/dx={row['h_ratio']}")
     ns, wall = row.get("ns_per_particle_step", ""), row.get("wall_s", "")
+    if row["benchmark"] == "setup_2d":
+        return " ".join(parts + [f"{row['particles']} particles", f"{row['cpu_s']:.3g} s CPU"])
     if isinstance(ns, (int, float)) and row.get("dimension") == 2:
         parts.append(f"{ns:.4g} ns per cell-step, {row['ns_per_pair_step']:.4g} ns per pair-step")
     elif isinstance(ns, (int, float)):
@@ -304,10 +359,10 @@ def progress_line(row: dict) -> str:
 def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios=(1.0, 1.5, 2.0, 3.0),
                    study_path: Path | None = None, jobs: int | None = None, cold: bool = True,
                    budget: float = 2e7, pyclaw: bool = False, order_sizes=(), sizes_2d=(),
-                   schemes_2d=SCHEMES_2D) -> pd.DataFrame:
+                   schemes_2d=SCHEMES_2D, setup_2d=()) -> pd.DataFrame:
     """The benchmark table: step costs per scheme and N, against the fused loop, per h/dx,
     the paper table's wall time (warm, and cold if asked), and the 2D rows at ``sizes_2d``
-    (:func:`bench_2d`)."""
+    (:func:`bench_2d`) and the 2D particle set-up at ``setup_2d`` particles per side."""
     rows = []
 
     def add(*measured):
@@ -328,6 +383,8 @@ def run_benchmarks(registry, sizes=(100, 200, 400, 1600, 6400), neighbour_ratios
         add(*order_costs(registry, n, budget))
     if sizes_2d:
         add(*bench_2d(registry, sizes_2d, schemes_2d, budget))
+    if setup_2d:
+        add(*setup_2d_costs(registry, setup_2d))
     if pyclaw:
         add(*peer_comparison(registry))
     if study_path is not None:
@@ -384,12 +441,15 @@ def configure_parser(p) -> None:
                         "--full adds 800,1414: 10^6 cells)")
     p.add_argument("--schemes-2d", type=scheme_names, default=SCHEMES_2D, metavar="NAME,NAME,...",
                    help=f"schemes timed in 2D (default {','.join(SCHEMES_2D)})")
+    p.add_argument("--setup-2d", action="store_true",
+                   help="time the 2D particle set-up per stage instead (rows setup_2d only: 10^4, 10^5, 10^6 particles; "
+                        "square, hexagonal and jittered lattices; process CPU seconds)")
     p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")
 
 
 def cmd_bench(args) -> int:
     registry, _ = options.registry_for(args)
-    one, two = args.dimension in ("1", "all"), args.dimension in ("2", "all")
+    one, two = args.dimension in ("1", "all") and not args.setup_2d, args.dimension in ("2", "all") and not args.setup_2d
     sizes = tuple(args.sizes) + ((25600, 102400, 409600, 1000000) if args.full else ())
     sizes_2d = tuple(args.sizes_2d) + ((800, 1414) if args.full else ())
     table = Path(args.table)
@@ -399,7 +459,8 @@ def cmd_bench(args) -> int:
                         study_path=table if one else None, jobs=args.jobs, cold=not args.no_cold,
                         budget=args.budget, pyclaw=args.pyclaw and one,
                         order_sizes=tuple(args.sizes) if args.orders and one else (),
-                        sizes_2d=sizes_2d if two else (), schemes_2d=tuple(args.schemes_2d))
+                        sizes_2d=sizes_2d if two else (), schemes_2d=tuple(args.schemes_2d),
+                        setup_2d=SETUP_2D_SIZES if args.setup_2d else ())
     if args.output:
         from swebench.runner.execute import write_csv
 

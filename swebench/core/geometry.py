@@ -110,7 +110,11 @@ class PairGeometry:
         delta = positions[right] - positions[left]
         distance = np.sqrt(np.einsum("pk,pk->p", delta, delta))  # exactly |x_R - x_L| in 1D
         # Coincident points have no direction: normal 0 (their kernel gradient vanishes too).
-        normal = np.divide(delta, distance[:, None], out=np.zeros_like(delta), where=distance[:, None] > 0)
+        # Without them the plain division (the same numbers) spares a masked pass and an array.
+        if distance.size and distance.min() > 0:
+            normal = delta / distance[:, None]
+        else:
+            normal = np.divide(delta, distance[:, None], out=np.zeros_like(delta), where=distance[:, None] > 0)
         return cls(left, right, distance, normal)
 
     @property

@@ -181,9 +181,10 @@ def kernel_pairs(positions, volume, left, right, dkernel) -> Pairs:
     geometry = PairGeometry.between(positions, left, right)
     dw_dr = dkernel(geometry.distance)
     keep = dw_dr != 0.0
-    geometry = geometry.select(keep)
+    if not keep.all():  # (a copy of every pair array: only when a pair has to go)
+        geometry, dw_dr = geometry.select(keep), dw_dr[keep]
     # grad_L W_LR . n_LR, which is also grad_R W_RL . n_RL (both vectors flip).
-    along = along_normal(kernel_gradient(dw_dr[keep], geometry.normal), geometry.normal)
+    along = along_normal(kernel_gradient(dw_dr, geometry.normal), geometry.normal)
     return Pairs(geometry, volume[geometry.right] * along, volume[geometry.left] * along)
 
 

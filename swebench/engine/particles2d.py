@@ -20,11 +20,12 @@ import math
 from dataclasses import dataclass
 from typing import Mapping
 
+import numba
 import numpy as np
 from scipy.spatial import Delaunay, cKDTree
 
 from swebench.core.errors import ConfigError
-from swebench.core.geometry import Domain
+from swebench.core.geometry import Domain, PairGeometry
 from swebench.core.scene import BOUNDARY_KINDS
 from swebench.engine import simulate
 from swebench.engine.particles import Pairs, ParticleSet, kernel_pairs
@@ -262,7 +263,118 @@ def _voronoi_cells(points: np.ndarray):
 def box_voronoi_volumes(positions: np.ndarray, domain: Domain, spacing: float,
                         periodic: tuple[bool, bool] = (False, False)) -> np.ndarray:
     """The areas of the points' Voronoi cells in the box (points strictly inside): clipped to
-    the box, or along a periodic axis the cells of the periodic tessellation.
+    the box, or along a periodic axis the cells of the periodic tessellation. Each cell is
+    cut out of its nearest neighbours' bisectors (:func:`clipped_voronoi_volumes`, a few
+    times faster than the triangulation at 10^6 points); where that cannot prove a cell
+    complete, from the Delaunay triangulation (:func:`delaunay_voronoi_volumes`). Both give
+    the same areas to round-off."""
+    volumes = clipped_voronoi_volumes(positions, domain, spacing, periodic)
+    return delaunay_voronoi_volumes(positions, domain, spacing, periodic) if volumes is None else volumes
+
+
+#: The radii (in spacings) within which a Voronoi cell's neighbours are sought: first, and for
+#: the cells that radius does not prove complete (a jittered square lattice's cells reach
+#: at most (1/sqrt(2) + sqrt(2) jitter) spacings, 1.13 at jitter 0.3), the second try.
+VORONOI_RADII = (2.5, VORONOI_BAND)
+
+
+def clipped_voronoi_volumes(positions: np.ndarray, domain: Domain, spacing: float,
+                            periodic: tuple[bool, bool] = (False, False)) -> np.ndarray | None:
+    """The Voronoi areas of :func:`box_voronoi_volumes` as intersections of half-planes: the
+    cell of p is a square around p cut by the bisector of p and each neighbour q closer than
+    a radius R (among the points and their band images), skipping every q farther than twice
+    the reach rho of the cell so far (its farthest vertex from p: such a q cannot cut it).
+    The cell is proven complete when 2 rho < R (every point that could cut it was used) and
+    2 rho < the band (images not made are farther than the band from any point of the box).
+    Unproven cells are redone with the next radius; None if one remains (then triangulate)."""
+    n = positions.shape[0]
+    band = VORONOI_BAND * spacing
+    points = np.concatenate((positions, _band_images(positions, domain, band, periodic)))
+    tree = cKDTree(points)
+    volumes = np.empty(n)
+    todo = np.ones(n, dtype=np.bool_)
+    for radius in VORONOI_RADII:
+        pairs = tree.query_pairs(radius * spacing, output_type="ndarray")
+        area, proven = _clip_cells(points, n, todo, pairs[:, 0].astype(np.int64, copy=False),
+                                   pairs[:, 1].astype(np.int64, copy=False), radius * spacing, band,
+                                   2.0 * max(domain.extent))
+        volumes[todo] = area[todo]
+        todo &= ~proven
+        if not todo.any():
+            return volumes
+    return None
+
+
+@numba.njit(cache=True)
+def _clip_cells(points, n, todo, left, right, radius, band, half_width):
+    """Area and completeness proof of the Voronoi cell of each point i < n with todo[i], from
+    the pairs (left, right) closer than ``radius`` (coordinates relative to the point: the
+    bisector of q is the half-plane v . q <= |q|^2 / 2)."""
+    count = np.zeros(n + 1, dtype=np.int64)
+    for k in range(left.size):
+        if left[k] < n:
+            count[left[k] + 1] += 1
+        if right[k] < n:
+            count[right[k] + 1] += 1
+    ptr = np.cumsum(count)
+    fill = ptr[:-1].copy()
+    other = np.empty(ptr[-1], dtype=np.int64)
+    for k in range(left.size):
+        if left[k] < n:
+            other[fill[left[k]]] = right[k]
+            fill[left[k]] += 1
+        if right[k] < n:
+            other[fill[right[k]]] = left[k]
+            fill[right[k]] += 1
+    width = 4 + int(np.max(ptr[1:] - ptr[:-1])) if n else 4
+    area = np.zeros(n)
+    proven = np.zeros(n, dtype=np.bool_)
+    vx, vy, wx, wy = np.empty(width), np.empty(width), np.empty(width), np.empty(width)
+    for p in range(n):
+        if not todo[p]:
+            continue
+        px, py = points[p, 0], points[p, 1]
+        m = 4
+        vx[0], vy[0], vx[1], vy[1] = -half_width, -half_width, half_width, -half_width
+        vx[2], vy[2], vx[3], vy[3] = half_width, half_width, -half_width, half_width
+        reach2 = 2.0 * half_width * half_width
+        for e in range(ptr[p], ptr[p + 1]):
+            q = other[e]
+            qx, qy = points[q, 0] - px, points[q, 1] - py
+            limit = 0.5 * (qx * qx + qy * qy)
+            if 2.0 * limit > 4.0 * reach2:  # |q| > 2 rho: q cannot cut the cell
+                continue
+            kept = 0
+            for a in range(m):
+                b = a + 1 if a + 1 < m else 0
+                sa = vx[a] * qx + vy[a] * qy - limit
+                sb = vx[b] * qx + vy[b] * qy - limit
+                if sa <= 0.0:
+                    wx[kept], wy[kept] = vx[a], vy[a]
+                    kept += 1
+                if (sa <= 0.0) != (sb <= 0.0):
+                    t = sa / (sa - sb)
+                    wx[kept], wy[kept] = vx[a] + t * (vx[b] - vx[a]), vy[a] + t * (vy[b] - vy[a])
+                    kept += 1
+            m = kept
+            reach2 = 0.0
+            for a in range(m):
+                vx[a], vy[a] = wx[a], wy[a]
+                reach2 = max(reach2, wx[a] * wx[a] + wy[a] * wy[a])
+        total = 0.0
+        for a in range(m):
+            b = a + 1 if a + 1 < m else 0
+            total += vx[a] * vy[b] - vx[b] * vy[a]
+        area[p] = 0.5 * total
+        reach = math.sqrt(reach2)
+        proven[p] = 2.0 * reach < radius and 2.0 * reach < band
+    return area, proven
+
+
+def delaunay_voronoi_volumes(positions: np.ndarray, domain: Domain, spacing: float,
+                             periodic: tuple[bool, bool] = (False, False)) -> np.ndarray:
+    """The areas of the points' Voronoi cells in the box from the Delaunay triangulation of
+    the points and their band images.
 
     A mirror image across an edge is never closer than the point itself to a point of the
     (convex) box, so with the images of a boundary band added (:func:`_band_images`) a real
@@ -545,7 +657,49 @@ def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     coefficients (``particles.kernel_pairs``: c_left = w_R grad_L W_LR . n_LR, the 1D
     definition). ``dkernel(r)``: dW/dr of the 2D kernel (:func:`kernel_derivative`)."""
     left, right = neighbour_pairs(ghosted.positions, ghosted.is_ghost, radius)
-    return kernel_pairs(ghosted.positions, ghosted.volume, left, right, dkernel)
+    return kernel_pairs_2d(ghosted.positions, ghosted.volume, left, right, dkernel)
+
+
+def kernel_pairs_2d(positions, volume, left, right, dkernel) -> Pairs:
+    """``particles.kernel_pairs`` in 2D, the same numbers to the bit with two compiled passes
+    over the pairs instead of a dozen array operations (the largest stage of the 10^6
+    set-up): the geometry, then dW/dr, then the coefficients."""
+    distance, normal = _pair_geometry_2d(positions, left, right)
+    dw_dr = dkernel(distance)
+    keep = dw_dr != 0.0
+    if not keep.all():
+        left, right, distance, normal, dw_dr = left[keep], right[keep], distance[keep], normal[keep], dw_dr[keep]
+    c_left, c_right = _pair_coefficients_2d(dw_dr, normal, volume, left, right)
+    return Pairs(PairGeometry(left, right, distance, normal), c_left, c_right)
+
+
+@numba.njit(cache=True)
+def _pair_geometry_2d(positions, left, right):
+    """|x_R - x_L| and n_LR = (x_R - x_L) / |x_R - x_L| (0 for coincident points), in the
+    operations and order of ``PairGeometry.between``."""
+    count = left.size
+    distance, normal = np.empty(count), np.empty((count, 2))
+    for p in range(count):
+        dx = positions[right[p], 0] - positions[left[p], 0]
+        dy = positions[right[p], 1] - positions[left[p], 1]
+        r = math.sqrt(dx * dx + dy * dy)
+        distance[p] = r
+        normal[p, 0], normal[p, 1] = (dx / r, dy / r) if r > 0.0 else (0.0, 0.0)
+    return distance, normal
+
+
+@numba.njit(cache=True)
+def _pair_coefficients_2d(dw_dr, normal, volume, left, right):
+    """c_left = w_R (grad_L W_LR . n_LR), c_right = w_L (...), grad_L W_LR = -dW/dr n_LR, in
+    the operations and order of ``kernel_gradient`` and ``along_normal``."""
+    count = dw_dr.size
+    c_left, c_right = np.empty(count), np.empty(count)
+    for p in range(count):
+        nx, ny = normal[p, 0], normal[p, 1]
+        along = (-dw_dr[p] * nx) * nx + (-dw_dr[p] * ny) * ny
+        c_left[p] = volume[right[p]] * along
+        c_right[p] = volume[left[p]] * along
+    return c_left, c_right
 
 
 def shepard_sums(ghosted: GhostedSet, pairs: Pairs, kernel, h: float) -> np.ndarray:
