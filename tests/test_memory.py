@@ -14,11 +14,16 @@ from swebench.runner.run import estimate_loop_bytes, run
 WALLS = dict(left="wall", right="wall", bottom="wall", top="wall")
 
 
+# The loops other default tests compile (test_muscl_particles, test_muscl_cells, test_cells2d);
+# the others with -m slow.
 @pytest.mark.parametrize("choices", [
-    dict(scene="goutal-tf", scheme="sph-wb", reconstruction="mc", integrator="ssp-rk2"),  # MUSCL-SPH, U^n
-    dict(scene="goutal-tf", scheme="hydrostatic-upwind", reconstruction="mc", integrator="ssp-rk2"),
+    dict(scene="simple-wave", scheme="sph-wb", reconstruction="mc", integrator="ssp-rk2"),  # MUSCL-SPH, U^n
+    dict(scene="lake-immersed", scheme="hydrostatic-reconstruction", reconstruction="mc", integrator="ssp-rk2"),
     dict(scene="leveque-hump-2d", scheme="hydrostatic-upwind", n=20),
-    dict(scene="leveque-hump-2d", scheme="hydrostatic-reconstruction", n=30),
+    pytest.param(dict(scene="goutal-tf", scheme="sph-wb", layout="jittered", jitter=0.3, h_ratio=1.5,
+                      reconstruction="mc", integrator="ssp-rk2"), marks=pytest.mark.slow),
+    pytest.param(dict(scene="leveque-hump-2d", scheme="hydrostatic-reconstruction", n=30, integrator="ssp-rk2"),
+                 marks=pytest.mark.slow),
 ])
 def test_the_estimate_is_within_5_percent_of_the_nbytes_of_the_loops_arguments(registry, choices):
     # memory_mb is the sum of the nbytes of every array handed to the compiled loop.

@@ -1,0 +1,91 @@
+"""The fast paths of the 2D particle set-up give the results of the straightforward ones:
+Voronoi volumes cut from bisectors against the Delaunay triangulation's, the compiled pair
+coefficients against ``particles.kernel_pairs``; and ``swebench bench --setup-2d``'s rows."""
+
+import time
+
+import numpy as np
+import pytest
+
+from swebench.core.geometry import Domain
+from swebench.engine import particles2d as p2
+from swebench.engine.particles import kernel_pairs
+
+BOX = Domain((0.0, 0.0), (2.0, 1.0))
+
+
+def _points(layout, n, jitter, seed=3):
+    positions, dx = (p2.square_lattice(BOX, n).positions, 2.0 / n) if layout == "square" else \
+        p2.hexagonal_positions(BOX, n)
+    return positions + jitter * dx * np.random.default_rng(seed).uniform(-1.0, 1.0, positions.shape), dx
+
+
+@pytest.mark.parametrize("layout, jitter, periodic", [
+    ("square", 0.3, (False, False)),
+    ("square", 0.45, (True, True)),  # cells reaching 1.3 spacings, images shifted across both axes
+    ("hexagonal", 0.0, (False, False)),  # cocircular points: zero-length edges
+    ("hexagonal", 0.2, (True, False)),
+])
+def test_clipped_voronoi_volumes_are_the_triangulations_to_round_off(layout, jitter, periodic):
+    positions, dx = _points(layout, 40, jitter)
+    clipped = p2.clipped_voronoi_volumes(positions, BOX, dx, periodic)
+    assert clipped is not None
+    delaunay = p2.delaunay_voronoi_volumes(positions, BOX, dx, periodic)
+    assert np.abs(clipped / delaunay - 1.0).max() < 1e-12
+    assert abs(clipped.sum() - 2.0) < 1e-13  # they tile the box
+
+
+def test_a_cell_the_neighbours_cannot_prove_complete_falls_back_to_the_triangulation(monkeypatch):
+    # Within 0.9 spacings of a point there is not a whole cell: no cell is proven.
+    positions, dx = _points("square", 20, 0.3)
+    monkeypatch.setattr(p2, "VORONOI_RADII", (0.9,))
+    assert p2.clipped_voronoi_volumes(positions, BOX, dx) is None
+    called = []
+    delaunay = p2.delaunay_voronoi_volumes
+    monkeypatch.setattr(p2, "delaunay_voronoi_volumes", lambda *a: called.append(1) or delaunay(*a))
+    volumes = p2.box_voronoi_volumes(positions, BOX, dx)
+    assert called == [1] and abs(volumes.sum() - 2.0) < 1e-13
+
+
+def test_the_compiled_pair_coefficients_are_kernel_pairs_to_the_bit(registry):
+    kernel = registry.get("kernel", "cubic-spline").obj
+    edges = dict(left="periodic", right="periodic", bottom="wall", top="inflow")
+    particles = p2.lattice(BOX, 30, "square", 0.3, periodic=(True, False))
+    radius = kernel.support * 1.5 * particles.spacing
+    ghosted = p2.with_ghosts(particles, BOX, edges, radius)
+    left, right = p2.neighbour_pairs(ghosted.positions, ghosted.is_ghost, radius)
+    dkernel = p2.kernel_derivative(kernel, 1.5 * particles.spacing)
+    fast = p2.kernel_pairs_2d(ghosted.positions, ghosted.volume, left, right, dkernel)
+    plain = kernel_pairs(ghosted.positions, ghosted.volume, left, right, dkernel)
+    for a, b in ((fast.left, plain.left), (fast.right, plain.right), (fast.c_left, plain.c_left),
+                 (fast.c_right, plain.c_right), (fast.geometry.distance, plain.geometry.distance),
+                 (fast.geometry.normal, plain.geometry.normal)):
+        assert np.array_equal(a, b)
+
+
+def test_bench_setup_2d_rows_give_each_stage(registry):
+    from swebench.analysis.bench import setup_2d_costs
+
+    rows = setup_2d_costs(registry, sizes=(20,))
+    assert [r["scheme"] for r in rows] == ["square", "hexagonal", "jittered"]
+    for row in rows:
+        stages = [row[k] for k in ("cpu_lattice_volumes", "cpu_ghosts", "cpu_neighbour_search", "cpu_pairs")]
+        assert min(stages) >= 0.0 and row["cpu_s"] == pytest.approx(sum(stages))
+        assert row["wall_s"] > 0.0 and row["ghosts"] > 0
+    assert rows[0]["particles"] == 400 and rows[0]["pairs_per_particle"] > 12.0  # 24 neighbours, plus ghosts
+
+
+@pytest.mark.slow
+def test_the_jittered_set_up_of_a_million_particles_takes_at_most_ten_cpu_seconds(registry):
+    """±30 % jittered square lattice, 1000 x 1000 in the unit square, walls, cubic spline at
+    h = 1.5 Δx: Voronoi volumes, ghosts, tree and pairs in <= 10 s of process CPU time (was
+    21 s with the triangulation; the lead re-measures on a quiet machine)."""
+    kernel = registry.get("kernel", "cubic-spline").obj
+    walls = dict(left="wall", right="wall", bottom="wall", top="wall")
+    start = time.process_time()
+    ghosted, pairs, _ = p2.setup(Domain((0.0, 0.0), (1.0, 1.0)), walls, 1000, kernel, 1.5, jitter=0.3,
+                                 name="cubic-spline")
+    seconds = time.process_time() - start
+    print(f"\n2D jittered set-up, 10^6 particles: {seconds:.2f} s CPU, {pairs.left.size} pairs")
+    assert ghosted.real.stop == 10**6 and abs(ghosted.volume[:10**6].sum() - 1.0) < 1e-9
+    assert seconds <= 10.0
