@@ -9,6 +9,7 @@ from functools import partial
 import swebench
 from swebench.core.scheme import Scheme
 from swebench.engine.cells2d import simulate_cells_2d
+from swebench.engine.particles2d_run import simulate_particles_2d
 from swebench.engine.simulate import simulate_cells, simulate_particles
 
 
@@ -17,11 +18,19 @@ def simulate_finite_volumes(config, scene, registry, reconstruction=False):
     simulate = simulate_cells_2d if scene.dimension == 2 else simulate_cells
     return simulate(config, scene, registry, reconstruction=reconstruction)
 
+
+def simulate_hybrid(config, scene, registry):
+    """The hybrid SPH-FV simulator of the scene's dimension (docs/numerics.md, "The hybrid
+    scheme in two dimensions")."""
+    simulate = simulate_particles_2d if scene.dimension == 2 else simulate_particles
+    return simulate(config, scene, registry)
+
+
 SPH_WB = Scheme(
     name="sph-wb",
     summary="well-balanced hybrid SPH-FV scheme on particles (any kernel, h/dx, flux, averages, source)",
     discretisation="particles",
-    simulate=simulate_particles,
+    simulate=simulate_hybrid,
     defaults={"flux": "hll", "kernel": "cubic-spline", "h_ratio": 1.0, "pair_average": "upwind",
               "xbar_average": "well-balancing", "source": "conservative-sph", "layout": "uniform", "jitter": 0.0,
               "renormalise": False, "operator": "sph",
@@ -97,7 +106,7 @@ FWAVE_REFERENCE = ("Bale, LeVeque, Mitran & Rossmanith (2002) SIAM J. Sci. Compu
 def swebench_register(registry):
     registry.add_scheme(SPH_WB, reference=("the talk 'A conservative well-balanced hybrid SPH scheme for the "
                                            "shallow-water model'; Vila (1999) M3AS 9(2) 161-209"),
-                        positive_with="positive flux and upwind pair average", order=1)
+                        positive_with="positive flux and upwind pair average", order=1, dimensions=(1, 2))
     registry.add_scheme(HYDROSTATIC_UPWIND, reference=("Berthon & Foucher (2012) J. Comput. Phys. 231(15) "
                                                        "4993-5015"), positive_with="positive flux", order=1,
                         dimensions=(1, 2))

@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass, fields, replace
 
 from swebench.core.errors import ConfigError
 
-LAYOUTS = ("uniform", "jittered")
+LAYOUTS = ("uniform", "jittered", "hexagonal")  # hexagonal: 2D particles only
 PLUGIN_KEYS = {"flux": "flux", "kernel": "kernel", "pair_average": "average",
                "xbar_average": "average", "source": "source", "integrator": "integrator",
                "operator": "operator", "reconstruction": "reconstruction"}

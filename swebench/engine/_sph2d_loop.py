@@ -1,0 +1,328 @@
+# Template of the hybrid SPH-FV time loop on 2D particles (docs/numerics.md, "The hybrid
+# scheme in two dimensions"); see codegen.py. Built after _common.py and _rotated_flux.py.
+# Pairs (pl[p], pr[p]) have the unit normal (nx[p], ny[p]) from L to R. Each real particle's
+# neighbour entries k (CSR by nb_ptr) hold the pair nb_pair[k], the other particle nb_other[k],
+# the signed coefficient nb_w[k] = +c_left at L, -c_right at R (the weight of the pair's normal
+# fluxes in sums at the particle) and the vector weight (nb_wx[k], nb_wy[k]) = c_ij n_ij =
+# w_j grad W_ij, in the sums of the X-bar moments and the source, one per component.
+# Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y): sum_j w_j grad W_ij, the
+# sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij.
+# The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
+# the speeds |u| + c and |v| + c, pair values M = (X f_h, X f_x, X f_y, X_ij, H_ij).
+# Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py).
+# Only the pair pass writes per pair and only the particle pass per particle (a gather over
+# the particle's own neighbour list): each loop's iterations are independent.
+
+# The particle loop's own slots of the diagnostics array (those of _sph_loop.py).
+D_XBAR_OUTSIDE_2D = 5
+D_XBAR_EXCURSION_2D = 6
+
+
+@njit(cache=True)
+def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
+    """Each ghost from its real particle, axis by axis for the edges it lies beyond (a corner
+    ghost gets both): a wall reverses the edge's normal discharge and keeps the tangential
+    one, an inflow prescribes the normal discharge (no tangential), an outflow the depth
+    while the real particle's normal flow is subcritical; transmissive and periodic copy."""
+    h, qx, qy = U[0], U[1], U[2]
+    for k in range(ghost.size):
+        i = ghost[k]
+        m = mirror[k]
+        h_i = h[m]
+        qx_i = qx[m]
+        qy_i = qy[m]
+        for axis in range(2):
+            kind = gkind[k, axis]
+            if kind < 0:
+                continue
+            qn = qx_i if axis == 0 else qy_i
+            qt = qy_i if axis == 0 else qx_i
+            if kind == WALL:
+                qn = -qn
+            elif kind == INFLOW:
+                qn = values[gedge[k, axis]]
+                qt = 0.0
+            elif kind == OUTFLOW:
+                hb = h[m]
+                ub = (qx[m] if axis == 0 else qy[m]) / hb if hb > dry_tol else 0.0
+                if ub * ub < g * hb:
+                    h_i = values[gedge[k, axis]]
+            if axis == 0:
+                qx_i = qn
+                qy_i = qt
+            else:
+                qy_i = qn
+                qx_i = qt
+        h[i] = h_i
+        qx[i] = qx_i
+        qy[i] = qy_i
+
+
+@njit(cache=True)
+def pair_pass_2d(pl, pr, nx, ny, P, M, g, dry_tol):
+    """The rotated flux G_p of every pair in its normal direction on the W states, and the
+    pair average on its normal mass flux; returns the largest speeds (a_x, a_y) of the
+    particles in pairs. Independent per pair."""
+    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
+    a_x = 0.0
+    a_y = 0.0
+    for p in range(pl.size):
+        L = pl[p]
+        R = pr[p]
+        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
+        x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
+        M[0, p] = x_p * f_h
+        M[1, p] = x_p * f_x
+        M[2, p] = x_p * f_y
+        M[3, p] = x_p
+        M[4, p] = H_p
+        a_x = max(a_x, Cx[L], Cx[R])
+        a_y = max(a_y, Cy[L], Cy[R])
+    return a_x, a_y
+
+
+@njit(cache=True)
+def state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+                    g, dry_tol, P, M):
+    """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
+    sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
+    fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
+    # The 1D primitives once per axis (H and X come out the same both times), as on cells.
+    primitives(U[0], U[1], z, P[0], P[1], P[2], P[4], g, dry_tol)
+    primitives(U[0], U[2], z, P[0], P[1], P[3], P[5], g, dry_tol)
+    a_x, a_y = pair_pass_2d(pl, pr, nx, ny, P, M, g, dry_tol)
+    inflow = 0.0
+    for k in range(ghost_pair.size):
+        inflow += ghost_weight[k] * M[0, ghost_pair[k]]
+    return a_x, a_y, inflow
+
+
+@njit(cache=True)
+def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, P, M, NEW, START,
+                     g, dry_tol, depth_tol, beta):
+    """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
+    combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
+    the flux sums 2 sum_j c_ij sigma_ij (X G)_p and, per component k, the moments of the
+    X-bar average and the source with the vector weights w_j dW_ij/dx_k, X-bar^k =
+    xbar_average(N_k, D_k, ...) and the momentum source^k = source(a_k, b_k, s_k, ...).
+
+    Returns (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_pass: the
+    X-bar range check counts a particle once if either component falls outside."""
+    h, qx, qy = U[0], U[1], U[2]
+    H, X = P[0], P[1]
+    bad = -1
+    not_finite = False
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    for i in range(n_real):
+        x_t = X[i]
+        mass = 0.0
+        mom_x = 0.0
+        mom_y = 0.0
+        n_x = 0.0
+        n_y = 0.0
+        d_x = 0.0
+        d_y = 0.0
+        a_x = 0.0
+        a_y = 0.0
+        b_x = 0.0
+        b_y = 0.0
+        xlo = x_t
+        xhi = x_t
+        k0 = nb_ptr[i]
+        k1 = nb_ptr[i + 1]
+        for k in range(k0, k1):
+            p = nb_pair[k]
+            w = nb_w[k]
+            wx = nb_wx[k]
+            wy = nb_wy[k]
+            x_p = M[3, p]
+            H_p = M[4, p]
+            z_p = H_p * (1.0 - x_p)
+            mass += w * M[0, p]
+            mom_x += w * M[1, p]
+            mom_y += w * M[2, p]
+            xx = x_p * x_p
+            dx_p = x_p - x_t
+            xhz = x_p * H_p * z_p
+            n_x += wx * xx
+            n_y += wy * xx
+            d_x += wx * dx_p
+            d_y += wy * dx_p
+            a_x += wx * xhz
+            a_y += wy * xhz
+            b_x += wx * z_p
+            b_y += wy * z_p
+            xlo = min(xlo, x_p)
+            xhi = max(xhi, x_p)
+        if HX_VARIABLES:
+            xbar_x = xbar_average(n_x, d_x, S[0, i], S[2, i], x_t)
+            xbar_y = xbar_average(n_y, d_y, S[1, i], S[3, i], x_t)
+            lo = min(xbar_x, xbar_y)
+            hi = max(xbar_x, xbar_y)
+            if lo < xlo - 1e-12 or hi > xhi + 1e-12:
+                xlo = x_t
+                xhi = x_t
+                for k in range(k0, k1):
+                    x_j = X[nb_other[k]]
+                    xlo = min(xlo, x_j)
+                    xhi = max(xhi, x_j)
+                gap = max(xlo - lo, hi - xhi)
+                if gap > 1e-12:
+                    outside += 1
+                    excursion = max(excursion, gap)
+        else:
+            xbar_x = x_t
+            xbar_y = x_t
+        s_x = source(a_x, b_x, S[0, i], S[4, i], xbar_x, H[i], x_t, h[i], g)
+        s_y = source(a_y, b_y, S[1, i], S[5, i], xbar_y, H[i], x_t, h[i], g)
+        hn = h[i] - 2.0 * dt * mass
+        qxn = qx[i] - 2.0 * dt * mom_x + dt * s_x
+        qyn = qy[i] - 2.0 * dt * mom_y + dt * s_y
+        if STAGES > 1 and beta != 1.0:
+            hn = START[0, i] + beta * (hn - START[0, i])
+            qxn = START[1, i] + beta * (qxn - START[1, i])
+            qyn = START[2, i] + beta * (qyn - START[2, i])
+        if not (math.isfinite(hn) and math.isfinite(qxn) and math.isfinite(qyn)):
+            return i, True, clamped, outside, excursion
+        if hn < 0.0:
+            if hn < -depth_tol:
+                return i, False, clamped, outside, excursion
+            hn = 0.0
+            clamped += 1
+        if DRY and hn <= dry_tol:
+            qxn = 0.0
+            qyn = 0.0
+        NEW[0, i] = hn
+        NEW[1, i] = qxn
+        NEW[2, i] = qyn
+    return bad, not_finite, clamped, outside, excursion
+
+
+@njit(cache=True)
+def copy_particles(source_stack, target_stack, n_real):
+    """The real particles (the first n_real) of a stack of fields into another."""
+    for m in range(source_stack.shape[0]):
+        for i in range(n_real):
+            target_stack[m, i] = source_stack[m, i]
+
+
+@njit(cache=True)
+def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values,
+                   ghost_pair, ghost_weight, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, g, dry_tol,
+                   depth_tol, P, M, NEW, START):
+    """The STAGES stages of one step of length dt from U^n = U (a copy in START when
+    STAGES > 1). The first stage's pair values are at hand (mass inflow rate ``inflow``)
+    unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
+    clamped, outside, excursion, the mass that entered during the step)."""
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    boundary_mass = 0.0
+    bad = -1
+    not_finite = False
+    for stage in range(STAGES):
+        if stage > 0 or retry:
+            _, _, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                           ghost_weight, g, dry_tol, P, M)
+        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy,
+                                                    S, P, M, NEW, START, g, dry_tol, depth_tol, BETA[stage])
+        clamped += c
+        outside += o
+        excursion = max(excursion, e)
+        if bad >= 0:
+            break
+        # As in _sph_loop.runge_kutta_step: what entered by this stage is beta (what entered
+        # by the previous one + dt * inflow).
+        boundary_mass = BETA[stage] * (boundary_mass + dt * inflow)
+        if stage < STAGES - 1:
+            copy_particles(NEW, U, n_real)
+    if STAGES > 1:
+        copy_particles(START, U, n_real)
+    return bad, not_finite, clamped, outside, excursion, boundary_mass
+
+
+@njit(cache=True)
+def sph2d_run(U, z, n_real, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+              nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, g, cfl, t_end, max_steps, stop_step, dry_tol,
+              depth_tol, steady_tol, max_dt_halvings, P, M, NEW, START, diag):
+    """Steps of the 2D hybrid scheme with the compiled-in integrator until t_end (or failure,
+    or steady state); resumable like _sph_loop.sph_run. The time step is
+    dt = cfl / max(s_x a_x, s_y a_y) with s_k = max_i sum_j |w_j dW_ij/dx_k| and a_x, a_y
+    the largest |u| + c, |v| + c: on a square lattice with nearest neighbours the cells'
+    dt = cfl min(dx / a_x, dy / a_y), and along x the 1D particle loop's dt."""
+    t = diag[D_TIME]
+    step = int(diag[D_STEPS])
+    status = RUNNING
+    if step == 0:
+        diag[D_DT_MIN] = math.inf
+    s_x = 0.0
+    s_y = 0.0
+    for i in range(n_real):
+        s_x = max(s_x, S[2, i])
+        s_y = max(s_y, S[3, i])
+    while status == RUNNING:
+        if t >= t_end:
+            status = FINISHED
+            break
+        if step >= max_steps:
+            status = MAX_STEPS
+            break
+        if step >= stop_step:
+            break
+        if STAGES > 1:
+            copy_particles(U, START, n_real)
+        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                           ghost_weight, g, dry_tol, P, M)
+        rate = max(s_x * a_x, s_y * a_y)
+        dt = cfl / rate if rate > 0.0 else t_end - t
+        if t + dt > t_end:
+            dt = t_end - t
+        bad = -1
+        not_finite = False
+        clamped = 0
+        outside = 0
+        excursion = 0.0
+        boundary_mass = 0.0
+        for halving in range(MAX_DT_HALVINGS + 1):
+            bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
+                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, g, dry_tol, depth_tol,
+                P, M, NEW, START)
+            if not_finite:
+                status = NOT_FINITE
+            if bad < 0 or status == NOT_FINITE:
+                break
+            if 0 <= max_dt_halvings <= diag[D_DT_REDUCTIONS]:
+                break
+            dt *= 0.5
+            diag[D_DT_REDUCTIONS] += 1
+        if bad >= 0:
+            if status == RUNNING:
+                status = NEGATIVE_DEPTH
+            diag[D_FAIL_INDEX] = bad
+            break
+        if dt <= 1e-14 * t and t + dt < t_end:
+            status = VANISHING_STEP
+            break
+        residual = 0.0
+        if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
+            for m in range(3):
+                for i in range(n_real):
+                    residual = max(residual, abs(NEW[m, i] - U[m, i]))
+        copy_particles(NEW, U, n_real)
+        t += dt
+        step += 1
+        diag[D_XBAR_OUTSIDE_2D] += outside
+        diag[D_XBAR_EXCURSION_2D] = max(diag[D_XBAR_EXCURSION_2D], excursion)
+        diag[D_CLAMPED] += clamped
+        diag[D_BOUNDARY_MASS] += boundary_mass
+        diag[D_DT_MIN] = min(diag[D_DT_MIN], dt)
+        diag[D_DT_MAX] = max(diag[D_DT_MAX], dt)
+        diag[D_RESIDUAL] = residual / dt
+        if steady_tol > 0.0 and residual / dt < steady_tol:
+            status = FINISHED
+    diag[D_STEPS] = step
+    diag[D_TIME] = t
+    diag[D_STATUS] = status
