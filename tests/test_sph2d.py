@@ -1,0 +1,178 @@
+"""The hybrid scheme sph-wb on 2D particles (docs/numerics.md, "The hybrid scheme in two
+dimensions"): the lake at rest, conservation, rotational symmetry, the extruded bumps against
+the 1D rows, LeVeque's pulse with and without the well-balanced source.
+
+The default tests share one compiled 2D particle loop (HLL, upwind, well-balancing X-bar,
+conservative source, Euler, no dry areas: about 5 s of CPU to compile cold); every other
+combination (dry areas, the other fluxes and kernels, the pointwise source, the 1D loops of
+the extruded bumps) is in a ``slow`` test."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swebench.core.config import RunConfig
+from swebench.core.errors import ConfigError
+from swebench.core.registry import load_registry
+from swebench.engine import particles2d
+from swebench.engine.particles import ParticleSet
+from swebench.engine.particles2d_run import simulate_particles_2d
+from swebench.runner.run import run
+
+REG = load_registry()
+ROUND_OFF = 1e-12
+KERNELS_2D = sorted(e.name for e in REG.entries("kernel") if 2 in e.obj.normalisation)
+FLUXES = sorted(REG.names("flux"))
+
+
+def run2d(scene, **config):
+    return run(RunConfig(scene=scene, scheme="sph-wb", **config), REG)
+
+
+def at_rest(result, level=0.5):
+    """max |hu|, |hv| and |h + Z - level| of a run's final fields."""
+    f = result.fields
+    return max(np.abs(f.q).max(), np.abs(f.hv).max()), np.abs(f.h + f.z - level).max()
+
+
+def momentum(fields):
+    return np.array([np.sum(fields.volume * fields.q), np.sum(fields.volume * fields.hv)])
+
+
+# -- default tests: one compiled loop ------------------------------------------------------------
+
+def test_the_immersed_2d_lake_stays_at_rest_on_a_square_lattice_and_mass_is_exact():
+    result = run2d("lake-immersed-2d", n=12, steps=200)
+    speed, level = at_rest(result)
+    assert result.status == "ok" and result.fields.positions.shape == (144, 2)
+    assert speed <= ROUND_OFF and level <= ROUND_OFF
+    assert abs(result.metrics["mass_balance"]) <= 1e-14 and result.dimension == 2
+
+
+def test_the_oblique_dam_break_is_symmetric_in_x_and_y_and_conserves_mass_and_momentum():
+    """The periodic square over a flat bottom: mass and momentum to round-off; the lattice and
+    the initial state are symmetric under x <-> y, so are the fields (hu <-> hv)."""
+    n = 16
+    result = run2d("oblique-riemann-2d", n=n)
+    f = result.fields
+    assert result.status == "ok" and result.t_reached == pytest.approx(0.02)
+    i, j = np.divmod(np.arange(n * n), n)  # particle i n + j sits at (x_i, y_j): x-major
+    swap = j * n + i
+    assert np.allclose(f.positions[swap], f.positions[:, ::-1], rtol=0, atol=0)
+    scale = np.abs(f.q).max()
+    assert np.abs(f.h - f.h[swap]).max() <= 1e-13 * f.h.max()
+    assert np.abs(f.q - f.hv[swap]).max() <= 1e-13 * scale
+    assert abs(result.metrics["mass_balance"]) <= 1e-14
+    _, hu0, hv0, _ = REG.get("scene", "oblique-riemann-2d").obj.initial_state(*f.coordinates)
+    initial = np.array([np.sum(f.volume * hu0), np.sum(f.volume * hv0)])
+    total = np.sum(f.volume * np.hypot(f.q, f.hv))
+    assert np.abs(momentum(f) - initial).max() <= 1e-14 * total
+    assert scale > 0.5  # the dam breaks moved water: not a trivially conserved state
+
+
+def test_a_second_order_reconstruction_on_2d_particles_is_refused_in_one_message():
+    with pytest.raises(ConfigError, match=r"reconstruction = 'minmod': second order \(MUSCL-SPH\) is implemented "
+                                          r"on 1D particles only; scene 'lake-immersed-2d' is 2D"):
+        run2d("lake-immersed-2d", n=8, reconstruction="minmod", integrator="ssp-rk2")
+
+
+def test_an_unknown_2d_layout_and_a_1d_kernel_are_refused_in_one_message():
+    with pytest.raises(ConfigError, match="kernel 'wendland-c2-1d' declares no 2D normalisation"):
+        run2d("lake-immersed-2d", n=8, kernel="wendland-c2-1d")
+    with pytest.raises(ConfigError, match="layout .triangular. on 2D particles .scene .lake-immersed-2d.. is unknown; allowed: uniform, jittered, hexagonal"):
+        run2d("lake-immersed-2d", n=8, layout="triangular")
+
+
+# -- slow: every kernel, flux and layout, dry areas, irregular sets -----------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("flux", FLUXES)
+@pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
+def test_both_2d_lakes_stay_at_rest_for_1000_steps_with_every_kernel(scene, flux):
+    """Square lattice, n = 17 (the island's centre line x = 1/2 on a column of particles:
+    see docs/numerics.md for n = 16, where it falls between two columns)."""
+    for kernel in KERNELS_2D:
+        result = run2d(scene, n=17, steps=1000, flux=flux, kernel=kernel)
+        speed, level = at_rest(result)
+        assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF, (kernel, speed, level)
+        assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("layout", ["jittered", "hexagonal"])
+@pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
+def test_the_lakes_stay_at_rest_on_irregular_sets_with_the_consistent_operator(scene, layout):
+    result = run2d(scene, n=16, steps=1000, layout=layout, jitter=0.3 if layout == "jittered" else 0.0,
+                   operator="consistent", h_ratio=1.5)
+    speed, level = at_rest(result)
+    assert result.status == "ok" and result.diagnostics["closure_defect"] <= 1e-12
+    if scene == "lake-island-2d" and layout == "jittered":
+        # Exact after a step, but round-off grows where X-bar's per-component D_k nearly vanishes
+        # (docs/numerics.md, "The hybrid scheme in two dimensions"): measured 7.4e-2 at 1000 steps.
+        assert speed > 1e-6
+    else:
+        assert speed <= ROUND_OFF and level <= ROUND_OFF
+
+
+def rotated_lattice(n: int, degrees: float) -> ParticleSet:
+    """A square lattice of spacing 1/n rotated by ``degrees`` about the unit square's centre,
+    its points inside the square, with their Voronoi volumes clipped to it."""
+    a = math.radians(degrees)
+    k = np.arange(-n, n + 1)
+    u, v = (c.ravel() / n for c in np.meshgrid(k, k, indexing="ij"))
+    points = 0.5 + np.stack((math.cos(a) * u - math.sin(a) * v, math.sin(a) * u + math.cos(a) * v), axis=1)
+    margin = 0.1 / n
+    points = points[np.all((points > margin) & (points < 1 - margin), axis=1)]
+    box = particles2d.box_of(((0.0, 0.0), (1.0, 1.0)))
+    return ParticleSet(points, particles2d.box_voronoi_volumes(points, box, 1.0 / n), 1.0 / n)
+
+
+@pytest.mark.slow
+def test_the_lake_at_rest_on_a_lattice_rotated_by_30_degrees():
+    """Per-component X-bar on pairs whose normals are off the axes: exact after one step with
+    either operator; over 1000 steps the consistent operator keeps round-off."""
+    particles = rotated_lattice(16, 30.0)
+    measured = {}
+    for operator, steps in (("sph", 1), ("consistent", 1), ("consistent", 1000)):
+        config = RunConfig(scene="lake-immersed-2d", scheme="sph-wb", n=16, steps=steps, operator=operator,
+                           h_ratio=1.5).resolve(REG)
+        scene = REG.get("scene", "lake-immersed-2d").obj
+        result = simulate_particles_2d(config, scene, REG, particles=particles)
+        measured[operator, steps] = at_rest(result)
+        assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+    assert all(max(v) <= ROUND_OFF for v in measured.values()), measured
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["goutal-tf", "goutal-tfs", "goutal-sf"])
+def test_every_row_of_an_extruded_bump_is_the_1d_run(name):
+    """Square lattice, n = 100 (4 rows), h = 0.7 dx: the cubic spline's support 1.4 dx holds the
+    axis neighbours only, and the consistent operator gives them the 1D weights 1/(2 dx)."""
+    one = run(RunConfig(scene=name, scheme="sph-wb", n=100), REG)
+    two = run2d(name + "-2d", n=100, h_ratio=0.7, operator="consistent")
+    assert one.status == two.status == "ok" and one.cost["steps"] == two.cost["steps"]
+    f = two.fields
+    rows = np.unique(f.positions[:, 1]).size
+    assert rows == 4
+    for mine, theirs in ((f.h, one.fields.h), (f.q, one.fields.q)):
+        assert np.abs(mine.reshape(-1, rows) - theirs[:, None]).max() <= 1e-12 * np.abs(theirs).max()
+    assert np.abs(f.hv).max() <= 1e-12 * np.abs(f.q).max()
+
+
+@pytest.mark.slow
+def test_leveque_pulse_nothing_moves_ahead_of_it_with_the_well_balanced_source():
+    """LeVeque (1998)'s 0.01 pulse at t = 0.12 s (its front near x = 0.53): beyond x = 0.8
+    the free surface stays at 1 to round-off with the well-balanced source, while the
+    pointwise source -g h grad Z moves the water over the hump from the first step."""
+    ahead = {}
+    for source in ("conservative-sph", "pointwise-sph"):
+        result = run2d("leveque-hump-2d", n=40, t_end=0.12, source=source)
+        f = result.fields
+        far = f.positions[:, 0] > 0.8
+        ahead[source] = np.abs(f.h + f.z - 1.0)[far].max()
+        assert result.status == "ok"
+    assert ahead["conservative-sph"] <= ROUND_OFF
+    assert ahead["pointwise-sph"] >= 1e-4
