@@ -117,9 +117,10 @@ def test_the_initial_state_has_three_components_in_2d():
 
 
 def test_a_particle_scheme_refuses_a_2d_scene_in_one_message():
-    with pytest.raises(ConfigError, match="scheme 'sph-wb' runs in dimension 1 only, but scene 'lake-immersed-2d' "
-                                          "is 2D; schemes for 2D scenes: hydrostatic-reconstruction, hydrostatic-upwind"):
-        run2d("lake-immersed-2d", "sph-wb", n=10)
+    with pytest.raises(ConfigError, match="scheme 'sph-fwave' runs in dimension 1 only, but scene 'lake-immersed-2d' "
+                                          "is 2D; schemes for 2D scenes: hydrostatic-reconstruction, hydrostatic-upwind, "
+                                          "sph-wb"):
+        run2d("lake-immersed-2d", "sph-fwave", n=10)
 
 
 def test_a_dry_cell_with_z_at_most_0_is_refused_at_its_x_y():
@@ -440,7 +441,7 @@ def test_the_lake_at_rest_2d_study_runs_both_schemes_and_every_flux(tmp_path):
     out = tmp_path / "rows.csv"
     assert main(["run", str(study), "-q", "-o", str(out), "--results", str(tmp_path / "store")]) == 0
     rows = pd.read_csv(out)
-    assert len(rows) == 2 * 2 * len(FLUXES) and set(rows["dimension"]) == {2}
+    assert len(rows) == 3 * 2 * len(FLUXES) and set(rows["dimension"]) == {2}  # FV x 2, sph-wb; 2 lakes
     assert (rows["status"] == "ok").all() and rows["linf_q"].max() <= ROUND_OFF and rows["linf_h"].max() <= ROUND_OFF
 
 
@@ -457,7 +458,7 @@ def test_every_2d_scene_passes_the_scene_battery(name):
 def test_the_scene_battery_checks_a_2d_scene_on_its_lines_and_runs_the_2d_schemes():
     report = check(REG, "scene", "goutal-tfs-2d")
     names = [c.name for c in report.checks]
-    assert names == ["exact-solution", "steady-residual", "boundary-data", "smoke[hydrostatic-upwind]"]
+    assert names == ["exact-solution", "steady-residual", "boundary-data", "smoke[sph-wb]", "smoke[hydrostatic-upwind]"]
     assert report.ok and report["steady-residual"].measured <= 1e-13, report.format()
     assert report["boundary-data"].detail.startswith("on ")
 

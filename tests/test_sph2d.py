@@ -90,15 +90,18 @@ def test_an_unknown_2d_layout_and_a_1d_kernel_are_refused_in_one_message():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("flux", FLUXES)
-@pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
-def test_both_2d_lakes_stay_at_rest_for_1000_steps_with_every_kernel(scene, flux):
-    """Square lattice, n = 17 (the island's centre line x = 1/2 on a column of particles:
-    see docs/numerics.md for n = 16, where it falls between two columns)."""
+def test_both_2d_lakes_stay_at_rest_for_1000_steps_with_every_kernel(flux):
+    """Square lattice: the immersed lake at h = dx (diagonal neighbours); both lakes with the
+    axis neighbours only (support 1.4 dx). At h = dx the island's rest depends on where its
+    centre line falls (docs/numerics.md, "The hybrid scheme in two dimensions")."""
     for kernel in KERNELS_2D:
-        result = run2d(scene, n=17, steps=1000, flux=flux, kernel=kernel)
-        speed, level = at_rest(result)
-        assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF, (kernel, speed, level)
-        assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+        support = REG.get("kernel", kernel).obj.support
+        for scene, n, h_ratio in (("lake-immersed-2d", 17, 1.0), ("lake-immersed-2d", 16, 1.4 / support),
+                                  ("lake-island-2d", 16, 1.4 / support)):
+            result = run2d(scene, n=n, steps=1000, flux=flux, kernel=kernel, h_ratio=h_ratio)
+            speed, level = at_rest(result)
+            assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF, (scene, kernel, speed, level)
+            assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
 
 
 @pytest.mark.slow

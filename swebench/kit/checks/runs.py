@@ -66,9 +66,9 @@ def scheme_dam_break(registry, **config) -> Measure:
     return Measure(f"{errors[0]:.3g} -> {errors[1]:.3g}", ok, "L1(100) < 0.15, L1(400) < L1(100)/2")
 
 
-def smoke_run(registry, steps=20, **config) -> Measure:
+def smoke_run(registry, steps=20, n=50, **config) -> Measure:
     """A short run finishes with finite fields."""
-    f = _run(registry, n=50, steps=steps, **config).fields
+    f = _run(registry, n=n, steps=steps, **config).fields
     finite = all(np.all(np.isfinite(a)) for a in (f.h, f.q))
     return Measure(f"{steps} steps", bool(finite), "ok, finite", "" if finite else "non-finite fields")
 

@@ -23,8 +23,9 @@ columns x = const with q = hv, their ends the bottom and top edges). These lines
 2D steady state of a flow along one axis (or at rest), so a steady 2D scene whose exact
 solution has both discharge components skips the steady check with that reason (no
 built-in scene does). The
-smoke runs are those of the reference schemes that run in the scene's dimension (the
-particle scheme is 1D for now).
+smoke runs are those of the reference schemes that run in the scene's dimension, on 2D
+scenes at n = 100 (the particle scheme's ghost layer, one support radius deep, must be
+shallower than the 1 m Goutal-Maurel channel: 4 rows of particles).
 """
 
 from __future__ import annotations
@@ -282,6 +283,10 @@ def boundary_data(scene) -> Measure:
     return residuals.measure()
 
 
+#: The smoke runs' resolution per dimension.
+SMOKE_N = {1: 50, 2: 100}
+
+
 def scene_battery(entry, registry) -> Iterator[Item]:
     scene = entry.obj
     if scene.exact is not None:
@@ -294,4 +299,5 @@ def scene_battery(entry, registry) -> Iterator[Item]:
             yield Item("boundary-data", True, lambda: _on_lines(boundary_data)(scene))
     for scheme in REFERENCE_SCHEMES.values():
         if scene.dimension in registry.get("scheme", scheme).properties.get("dimensions", (1,)):
-            yield Item(f"smoke[{scheme}]", True, _bind(smoke_run, registry, scene=entry.name, scheme=scheme))
+            yield Item(f"smoke[{scheme}]", True, _bind(smoke_run, registry, scene=entry.name, scheme=scheme,
+                                                       n=SMOKE_N[scene.dimension]))
