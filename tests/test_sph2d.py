@@ -33,9 +33,9 @@ def run2d(scene, **config):
 
 
 def at_rest(result, level=0.5):
-    """max |hu|, |hv| and |h + Z - level| of a run's final fields."""
+    """max |hu|, |hv| and |h - max(level - Z, 0)| (|h + Z - level| where wet) of a run's final fields."""
     f = result.fields
-    return max(np.abs(f.q).max(), np.abs(f.hv).max()), np.abs(f.h + f.z - level).max()
+    return max(np.abs(f.q).max(), np.abs(f.hv).max()), np.abs(f.h - np.maximum(level - f.z, 0.0)).max()
 
 
 def momentum(fields):
@@ -167,15 +167,17 @@ def test_every_row_of_an_extruded_bump_is_the_1d_run(name):
 
 @pytest.mark.slow
 def test_leveque_pulse_nothing_moves_ahead_of_it_with_the_well_balanced_source():
-    """LeVeque (1998)'s 0.01 pulse at t = 0.12 s (its front near x = 0.53): beyond x = 0.8
-    the free surface stays at 1 to round-off with the well-balanced source, while the
-    pointwise source -g h grad Z moves the water over the hump from the first step."""
+    """LeVeque (1998)'s 0.01 pulse at t = 0.12 s (its front near x = 0.53; 17-18 steps, each
+    reaching one dx further, so nothing of the pulse is beyond x = 0.15 + 18 dx = 1.05): beyond
+    x = 1.1, over the hump's flank, the free surface stays at 1 to round-off with the
+    well-balanced source (measured 4.4e-16), while the pointwise source -g h grad Z has moved
+    the water there by 0.058 (and |(hu, hv)| 0.30)."""
     ahead = {}
     for source in ("conservative-sph", "pointwise-sph"):
         result = run2d("leveque-hump-2d", n=40, t_end=0.12, source=source)
         f = result.fields
-        far = f.positions[:, 0] > 0.8
-        ahead[source] = np.abs(f.h + f.z - 1.0)[far].max()
-        assert result.status == "ok"
+        assert result.status == "ok" and result.cost["steps"] <= 18
+        far = f.positions[:, 0] > 1.1
+        ahead[source] = max(np.abs(f.h + f.z - 1.0)[far].max(), np.hypot(f.q, f.hv)[far].max())
     assert ahead["conservative-sph"] <= ROUND_OFF
-    assert ahead["pointwise-sph"] >= 1e-4
+    assert ahead["pointwise-sph"] >= 1e-2
