@@ -8,7 +8,8 @@
 # Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y): sum_j w_j grad W_ij, the
 # sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij.
 # The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
-# the speeds |u| + c and |v| + c, pair values M = (X f_h, X f_x, X f_y, X_ij, H_ij).
+# the speeds |u| + c and |v| + c, pair values M[p] = (X f_h, X f_x, X f_y, X_ij, H_ij) (a pair's five
+# numbers side by side: the particle pass gathers them by pair).
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py).
 # Only the pair pass writes per pair and only the particle pass per particle (a gather over
 # the particle's own neighbour list): each loop's iterations are independent.
@@ -71,11 +72,11 @@ def pair_pass_2d(pl, pr, nx, ny, P, M, g, dry_tol):
         R = pr[p]
         f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
         x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
-        M[0, p] = x_p * f_h
-        M[1, p] = x_p * f_x
-        M[2, p] = x_p * f_y
-        M[3, p] = x_p
-        M[4, p] = H_p
+        M[p, 0] = x_p * f_h
+        M[p, 1] = x_p * f_x
+        M[p, 2] = x_p * f_y
+        M[p, 3] = x_p
+        M[p, 4] = H_p
         a_x = max(a_x, Cx[L], Cx[R])
         a_y = max(a_y, Cy[L], Cy[R])
     return a_x, a_y
@@ -93,7 +94,7 @@ def state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, g
     a_x, a_y = pair_pass_2d(pl, pr, nx, ny, P, M, g, dry_tol)
     inflow = 0.0
     for k in range(ghost_pair.size):
-        inflow += ghost_weight[k] * M[0, ghost_pair[k]]
+        inflow += ghost_weight[k] * M[ghost_pair[k], 0]
     return a_x, a_y, inflow
 
 
@@ -137,12 +138,12 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
             w = nb_w[k]
             wx = nb_wx[k]
             wy = nb_wy[k]
-            x_p = M[3, p]
-            H_p = M[4, p]
+            x_p = M[p, 3]
+            H_p = M[p, 4]
             z_p = H_p * (1.0 - x_p)
-            mass += w * M[0, p]
-            mom_x += w * M[1, p]
-            mom_y += w * M[2, p]
+            mass += w * M[p, 0]
+            mom_x += w * M[p, 1]
+            mom_y += w * M[p, 2]
             xx = x_p * x_p
             dx_p = x_p - x_t
             xhz = x_p * H_p * z_p

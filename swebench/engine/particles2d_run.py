@@ -68,7 +68,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
 
     module = codegen.build(TEMPLATES, plugins, flags, compiled=config.compiled)
     size, n_pairs = ghosted.positions.shape[0], pairs.left.size
-    P, M, NEW = np.zeros((6, size)), np.zeros((5, n_pairs)), np.zeros((3, size))
+    P, M, NEW = np.zeros((6, size)), np.zeros((n_pairs, 5)), np.zeros((3, size))
     START = np.zeros((3, size if flags["STAGES"] > 1 else 0))
     diag = np.zeros(N_DIAG)
     normal = pairs.geometry.normal
