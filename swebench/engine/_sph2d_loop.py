@@ -5,18 +5,20 @@
 # the signed coefficient nb_w[k] = +c_left at L, -c_right at R (the weight of the pair's normal
 # fluxes in sums at the particle) and the vector weight (nb_wx[k], nb_wy[k]) = c_ij n_ij =
 # w_j grad W_ij, in the sums of the X-bar moments and the source, one per component.
-# Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y): sum_j w_j grad W_ij, the
-# sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij.
+# Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y, |.|): sum_j w_j grad W_ij, the
+# sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij, sum_j |w_j grad W_ij|.
 # The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
 # the speeds |u| + c and |v| + c, pair values M[p] = (X f_h, X f_x, X f_y, X_ij, H_ij) (a pair's five
 # numbers side by side: the particle pass gathers them by pair).
-# Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py).
+# Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
+# (the X-bar components along D's +-45 degree directions instead of the axes).
 # Only the pair pass writes per pair and only the particle pass per particle (a gather over
 # the particle's own neighbour list): each loop's iterations are independent.
 
 # The particle loop's own slots of the diagnostics array (those of _sph_loop.py).
 D_XBAR_OUTSIDE_2D = 5
 D_XBAR_EXCURSION_2D = 6
+SQRT_HALF = math.sqrt(0.5)
 
 
 @njit(cache=True)
@@ -98,14 +100,26 @@ def state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, g
     return a_x, a_y, inflow
 
 
+@njit(cache=True, inline="always")
+def gradient_frame(d_x, d_y):
+    """(e1, e2): the unit vector of D turned by +45 and -45 degrees (the axes where D = 0)."""
+    norm = math.sqrt(d_x * d_x + d_y * d_y)
+    if not norm > 0.0:
+        return 1.0, 0.0, 0.0, 1.0
+    c = d_x / norm * SQRT_HALF
+    s = d_y / norm * SQRT_HALF
+    return c - s, c + s, c + s, s - c
+
+
 @njit(cache=True)
 def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, P, M, NEW, START,
                      g, dry_tol, depth_tol, beta):
     """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
-    the flux sums 2 sum_j c_ij sigma_ij (X G)_p and, per component k, the moments of the
-    X-bar average and the source with the vector weights w_j dW_ij/dx_k, X-bar^k =
-    xbar_average(N_k, D_k, ...) and the momentum source^k = source(a_k, b_k, s_k, ...).
+    the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
+    the source with the vector weights w_j grad W_ij; then per component e of the frame
+    (e1, e2), X-bar_e = xbar_average(N.e, D.e, s.e, scale, X~) and the momentum source
+    source(a.e, b.e, s.e, dz.e, X-bar_e, ...) along e.
 
     Returns (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_pass: the
     X-bar range check counts a particle once if either component falls outside."""
@@ -157,11 +171,22 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
             b_y += wy * z_p
             xlo = min(xlo, x_p)
             xhi = max(xhi, x_p)
+        # The frame (e1, e2) of the X-bar components: the axes, or (XBAR_FRAME_GRADIENT) the
+        # directions at +-45 degrees to D = sum_j (X_ij - X~_i) w_ij, where both components of D
+        # are |D| / sqrt(2): X-bar_e = N.e / (2 D.e) is then bounded wherever D is not small.
+        e1x, e1y, e2x, e2y = 1.0, 0.0, 0.0, 1.0
+        scale_1, scale_2 = S[2, i], S[3, i]
+        if HX_VARIABLES and XBAR_FRAME_GRADIENT:
+            e1x, e1y, e2x, e2y = gradient_frame(d_x, d_y)
+            scale_1 = S[6, i]
+            scale_2 = S[6, i]
+        s1 = S[0, i] * e1x + S[1, i] * e1y
+        s2 = S[0, i] * e2x + S[1, i] * e2y
         if HX_VARIABLES:
-            xbar_x = xbar_average(n_x, d_x, S[0, i], S[2, i], x_t)
-            xbar_y = xbar_average(n_y, d_y, S[1, i], S[3, i], x_t)
-            lo = min(xbar_x, xbar_y)
-            hi = max(xbar_x, xbar_y)
+            xbar_1 = xbar_average(n_x * e1x + n_y * e1y, d_x * e1x + d_y * e1y, s1, scale_1, x_t)
+            xbar_2 = xbar_average(n_x * e2x + n_y * e2y, d_x * e2x + d_y * e2y, s2, scale_2, x_t)
+            lo = min(xbar_1, xbar_2)
+            hi = max(xbar_1, xbar_2)
             if lo < xlo - 1e-12 or hi > xhi + 1e-12:
                 xlo = x_t
                 xhi = x_t
@@ -174,10 +199,14 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
                     outside += 1
                     excursion = max(excursion, gap)
         else:
-            xbar_x = x_t
-            xbar_y = x_t
-        s_x = source(a_x, b_x, S[0, i], S[4, i], xbar_x, H[i], x_t, h[i], g)
-        s_y = source(a_y, b_y, S[1, i], S[5, i], xbar_y, H[i], x_t, h[i], g)
+            xbar_1 = x_t
+            xbar_2 = x_t
+        src_1 = source(a_x * e1x + a_y * e1y, b_x * e1x + b_y * e1y, s1, S[4, i] * e1x + S[5, i] * e1y, xbar_1,
+                       H[i], x_t, h[i], g)
+        src_2 = source(a_x * e2x + a_y * e2y, b_x * e2x + b_y * e2y, s2, S[4, i] * e2x + S[5, i] * e2y, xbar_2,
+                       H[i], x_t, h[i], g)
+        s_x = src_1 * e1x + src_2 * e2x
+        s_y = src_1 * e1y + src_2 * e2y
         hn = h[i] - 2.0 * dt * mass
         qxn = qx[i] - 2.0 * dt * mom_x + dt * s_x
         qyn = qy[i] - 2.0 * dt * mom_y + dt * s_y

@@ -31,10 +31,19 @@ TEMPLATES = ("_common.py", "_rotated_flux.py", "_sph2d_loop.py")
 LAYOUTS_2D = {"uniform": ("square", False), "jittered": ("square", True), "hexagonal": ("hexagonal", True)}
 
 
-def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet | None = None):
+#: The frames of the X-bar components: "gradient" (the scheme's: at +-45 degrees to D), "axes"
+#: (x and y; round-off grows where D's component vanishes: kept to measure it).
+XBAR_FRAMES = ("gradient", "axes")
+
+
+def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet | None = None,
+                          xbar_frame: str = "gradient"):
     """``sph-wb`` on the scene's box: n particles along its longest side on the run's layout
     (or the given real ``particles``, e.g. a rotated lattice, with their volumes), any kernel
-    with a 2D normalisation, flux, pair and X-bar averages, source, operator and integrator."""
+    with a 2D normalisation, flux, pair and X-bar averages, source, operator and integrator;
+    the X-bar average and the source per component of ``xbar_frame`` (one of XBAR_FRAMES)."""
+    if xbar_frame not in XBAR_FRAMES:
+        raise ConfigError(f"xbar_frame {xbar_frame!r} is unknown; allowed: {', '.join(XBAR_FRAMES)}")
     if scene.dimension != 2:
         raise ConfigError(f"simulate_particles_2d: scene {scene.name!r} is {scene.dimension}D, not 2D")
     if (config.reconstruction or "none") != "none":
@@ -42,6 +51,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
                           f"1D particles only; scene {scene.name!r} is 2D: use reconstruction = \"none\"")
     t0 = time.perf_counter()
     plugins, flags = _plugins_2d(config, scene, registry)
+    flags["XBAR_FRAME_GRADIENT"] = xbar_frame == "gradient"
     kernel = registry.get("kernel", config.kernel).obj
     edges = {name: side.kind for name, side in zip(particles2d.EDGES, scene.boundaries)}
     if particles is None:
@@ -136,9 +146,10 @@ def vector_neighbours(pairs, n_real: int) -> tuple[np.ndarray, ...]:
 
 
 def fixed_sums(pairs, z: np.ndarray, size: int) -> np.ndarray:
-    """(6, size): per particle sum_j c_ij n_ij (2), sum_j |c_ij n_ij,k| (2) and
-    sum_j c_ij (Z_j - Z_i) n_ij (2), the 1D pair_moments per component."""
-    S = np.zeros((6, size))
+    """(7, size): per particle sum_j c_ij n_ij (2), sum_j |c_ij n_ij,k| (2),
+    sum_j c_ij (Z_j - Z_i) n_ij (2), the 1D pair_moments per component, and sum_j |c_ij| (the
+    X-bar guard's scale in a frame that is not the axes')."""
+    S = np.zeros((7, size))
     normal = pairs.geometry.normal
     dz = z[pairs.right] - z[pairs.left]
     for end, c, sign in ((pairs.left, pairs.c_left, 1.0), (pairs.right, pairs.c_right, -1.0)):
@@ -147,6 +158,7 @@ def fixed_sums(pairs, z: np.ndarray, size: int) -> np.ndarray:
             np.add.at(S[k], end, vector[:, k])
             np.add.at(S[2 + k], end, np.abs(vector[:, k]))
             np.add.at(S[4 + k], end, sign * dz * vector[:, k])
+        np.add.at(S[6], end, np.abs(c))
     return S
 
 
