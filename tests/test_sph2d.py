@@ -9,6 +9,7 @@ the extruded bumps) is in a ``slow`` test."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -52,6 +53,15 @@ def test_the_immersed_2d_lake_stays_at_rest_on_a_square_lattice_and_mass_is_exac
     assert abs(result.metrics["mass_balance"]) <= 1e-14 and result.dimension == 2
 
 
+def test_on_a_hexagonal_lattice_the_lake_stays_at_rest_and_x_bar_stays_near_its_neighbours():
+    """The X-bar components along D's +-45 degree directions: at most 1.2 outside the range of
+    the neighbours' X (measured; 184 with the axes' components, whose D_k can vanish)."""
+    result = run2d("lake-immersed-2d", n=12, steps=300, layout="hexagonal", operator="consistent", h_ratio=1.5)
+    speed, level = at_rest(result)
+    assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF
+    assert result.diagnostics["xbar_max_excursion"] <= 2.0
+
+
 def test_the_oblique_dam_break_is_symmetric_in_x_and_y_and_conserves_mass_and_momentum():
     """The periodic square over a flat bottom: mass and momentum to round-off; the lattice and
     the initial state are symmetric under x <-> y, so are the fields (hu <-> hv)."""
@@ -91,17 +101,30 @@ def test_an_unknown_2d_layout_and_a_1d_kernel_are_refused_in_one_message():
 @pytest.mark.slow
 @pytest.mark.parametrize("flux", FLUXES)
 def test_both_2d_lakes_stay_at_rest_for_1000_steps_with_every_kernel(flux):
-    """Square lattice: the immersed lake at h = dx (diagonal neighbours); both lakes with the
-    axis neighbours only (support 1.4 dx). At h = dx the island's rest depends on where its
-    centre line falls (docs/numerics.md, "The hybrid scheme in two dimensions")."""
+    """Square lattice, 16 x 16: at h = dx (diagonal neighbours) and with the axis neighbours
+    only (support 1.4 dx)."""
     for kernel in KERNELS_2D:
         support = REG.get("kernel", kernel).obj.support
-        for scene, n, h_ratio in (("lake-immersed-2d", 17, 1.0), ("lake-immersed-2d", 16, 1.4 / support),
-                                  ("lake-island-2d", 16, 1.4 / support)):
-            result = run2d(scene, n=n, steps=1000, flux=flux, kernel=kernel, h_ratio=h_ratio)
+        for scene, h_ratio in itertools.product(("lake-immersed-2d", "lake-island-2d"), (1.0, 1.4 / support)):
+            result = run2d(scene, n=16, steps=1000, flux=flux, kernel=kernel, h_ratio=h_ratio)
             speed, level = at_rest(result)
             assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF, (scene, kernel, speed, level)
             assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+@pytest.mark.slow
+def test_the_x_bar_components_along_the_axes_let_round_off_grow_on_the_island():
+    """The axes' frame: D_x nearly vanishes on the island's centre line x = 1/2 (between two
+    columns at n = 16), X-bar_x is far outside its neighbours' range and round-off grows to
+    3.9e-2 in 1000 steps; D's +-45 degree frame keeps the lake at rest."""
+    config = RunConfig(scene="lake-island-2d", scheme="sph-wb", n=16, steps=1000).resolve(REG)
+    scene = REG.get("scene", "lake-island-2d").obj
+    axes = simulate_particles_2d(config, scene, REG, xbar_frame="axes")
+    gradient = simulate_particles_2d(config, scene, REG)
+    assert max(at_rest(axes)) >= 1e-3 and axes.diagnostics["xbar_max_excursion"] >= 100.0
+    assert max(at_rest(gradient)) <= ROUND_OFF and gradient.diagnostics["xbar_max_excursion"] <= 0.1
+    with pytest.raises(ConfigError, match="xbar_frame 'polar' is unknown; allowed: gradient, axes"):
+        simulate_particles_2d(config, scene, REG, xbar_frame="polar")
 
 
 @pytest.mark.slow
@@ -113,8 +136,8 @@ def test_the_lakes_stay_at_rest_on_irregular_sets_with_the_consistent_operator(s
     speed, level = at_rest(result)
     assert result.status == "ok" and result.diagnostics["closure_defect"] <= 1e-12
     if scene == "lake-island-2d" and layout == "jittered":
-        # Exact after a step, but round-off grows where X-bar's per-component D_k nearly vanishes
-        # (docs/numerics.md, "The hybrid scheme in two dimensions"): measured 7.4e-2 at 1000 steps.
+        # Exact after a step, but round-off grows at the jittered shoreline (docs/numerics.md,
+        # "The hybrid scheme in two dimensions"): measured 6.0e-2 at 1000 steps.
         assert speed > 1e-6
     else:
         assert speed <= ROUND_OFF and level <= ROUND_OFF
@@ -135,8 +158,9 @@ def rotated_lattice(n: int, degrees: float) -> ParticleSet:
 
 @pytest.mark.slow
 def test_the_lake_at_rest_on_a_lattice_rotated_by_30_degrees():
-    """Per-component X-bar on pairs whose normals are off the axes: exact after one step with
-    either operator; over 1000 steps the consistent operator keeps round-off."""
+    """Pairs whose normals are off the axes: exact after one step with either operator; over
+    1000 steps the consistent operator keeps round-off (with the SPH operator, whose closure
+    defect s_i is not 0 at the walls, it grows: 1.8e-7 at h = 1.5 dx, 5.2e-5 at h = dx)."""
     particles = rotated_lattice(16, 30.0)
     measured = {}
     for operator, steps in (("sph", 1), ("consistent", 1), ("consistent", 1000)):
