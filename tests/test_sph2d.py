@@ -10,6 +10,7 @@ the extruded bumps) is in a ``slow`` test."""
 from __future__ import annotations
 
 import itertools
+import re
 import math
 
 import numpy as np
@@ -205,3 +206,43 @@ def test_leveque_pulse_nothing_moves_ahead_of_it_with_the_well_balanced_source()
         ahead[source] = max(np.abs(f.h + f.z - 1.0)[far].max(), np.hypot(f.q, f.hv)[far].max())
     assert ahead["conservative-sph"] <= ROUND_OFF
     assert ahead["pointwise-sph"] >= 1e-2
+
+
+@pytest.mark.slow
+def test_the_two_stage_integrator_keeps_the_lake_at_rest_and_the_dam_break_conservative():
+    lake = run2d("lake-immersed-2d", n=16, steps=300, integrator="ssp-rk2")
+    assert max(at_rest(lake)) <= ROUND_OFF and abs(lake.metrics["mass_balance"]) <= ROUND_OFF
+    dam = run2d("oblique-riemann-2d", n=16, integrator="ssp-rk2")
+    f = dam.fields
+    _, hu0, hv0, _ = REG.get("scene", "oblique-riemann-2d").obj.initial_state(*f.coordinates)
+    change = momentum(f) - np.array([np.sum(f.volume * hu0), np.sum(f.volume * hv0)])
+    assert abs(dam.metrics["mass_balance"]) <= 1e-14 and np.abs(change).max() <= 1e-14 * np.sum(f.volume * np.abs(f.q))
+
+
+@pytest.mark.slow
+def test_the_mass_through_inflow_and_outflow_edges_is_accounted_for():
+    """goutal-sf-2d for 50 s (not yet steady: mass enters and leaves): the mass balance less
+    what crossed the edges is round-off."""
+    result = run2d("goutal-sf-2d", n=100, t_end=50.0)
+    assert result.status == "ok" and abs(result.metrics["mass_balance"]) <= 1e-13
+
+
+def _dry_half(x, y):
+    h = np.where(x < 0.5, 1.0, 0.0)
+    return h, np.zeros_like(h), np.zeros_like(h)
+
+
+@pytest.mark.slow
+def test_a_negative_depth_fails_the_run_at_its_particle_s_x_y():
+    from swebench.core.geometry import Domain
+    from swebench.core.scene import Boundary, Scene
+
+    wall = Boundary("wall")
+    scene = Scene(name="dry-half-2d", description="", domain=Domain((0.0, 0.0), (1.0, 1.0)),
+                  topography=lambda x, y: np.full_like(x, 0.1), initial=_dry_half, left=wall, right=wall,
+                  bottom=wall, top=wall, t_end=1.0, dry=True)
+    config = RunConfig(scene="lake-immersed-2d", scheme="sph-wb", n=10, cfl=2.0).resolve(REG)
+    result = simulate_particles_2d(config, scene, REG)
+    assert result.status == "failed"
+    assert re.match(r"negative depth at \(x, y\) = \(0\.\d+, 0\.\d+\), t = [\d.e-]+ after 0 time-step halvings",
+                    result.reason), result.reason
