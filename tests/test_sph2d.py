@@ -93,7 +93,8 @@ def test_a_second_order_reconstruction_on_2d_particles_is_refused_in_one_message
 def test_an_unknown_2d_layout_and_a_1d_kernel_are_refused_in_one_message():
     with pytest.raises(ConfigError, match="kernel 'wendland-c2-1d' declares no 2D normalisation"):
         run2d("lake-immersed-2d", n=8, kernel="wendland-c2-1d")
-    with pytest.raises(ConfigError, match="layout .triangular. on 2D particles .scene .lake-immersed-2d.. is unknown; allowed: uniform, jittered, hexagonal"):
+    with pytest.raises(ConfigError, match=r"layout 'triangular' on 2D particles \(scene 'lake-immersed-2d'\) is "
+                                          "unknown; allowed: uniform, jittered, hexagonal"):
         run2d("lake-immersed-2d", n=8, layout="triangular")
 
 
