@@ -227,8 +227,8 @@ def test_the_2d_lake_at_rest_figure_takes_its_scheme_from_the_command_line(tmp_p
     argv = ["figures", "--only", "lake_at_rest_2d", "--scheme", "hydrostatic-reconstruction", "--out", str(tmp_path)]
     assert main(argv) == 2
     assert "'hydrostatic-reconstruction' has no pointwise source" in capsys.readouterr().err
-    assert main([*argv[:4], "sph-wb", *argv[5:]]) == 2  # 1D for now: refused before anything runs
-    assert "runs in dimension 1 only" in capsys.readouterr().err
+    assert main([*argv[:4], "hydrostatic-upwind-2d", *argv[5:]]) == 2
+    assert "hydrostatic-upwind-2d" in capsys.readouterr().err
 
 
 def test_the_still_lake_ahead_of_the_pulse_is_one_stencil_reach_per_step_away():
@@ -247,14 +247,23 @@ def test_the_still_lake_ahead_of_the_pulse_is_one_stencil_reach_per_step_away():
     assert np.isnan(f2d.still_water_error(result, REG))
 
 
-@pytest.mark.slow  # compiles the 2D loop with the pointwise source (about 5 s cold)
-def test_the_2d_lake_at_rest_figure_shows_still_water_only_with_the_well_balanced_source(tmp_path):
-    paths, claim = f2d.figure_lake_at_rest_2d(REG, tmp_path, n=50, times=(0.12, 0.24))
+@pytest.mark.slow  # compiles the 2D loops with the pointwise sources (about 5 s cold each)
+@pytest.mark.parametrize("scheme, sources, times", [
+    ("hydrostatic-upwind", ("berthon-foucher", "pointwise-fv"), (0.12, 0.24)),
+    # The particles' stencil reaches 2h = 2 spacings a step: at t = 0.24 the pulse may have
+    # reached every particle, so the claim is measured at t = 0.12 only.
+    ("sph-wb", ("conservative-sph", "pointwise-sph"), (0.12,)),
+])
+def test_the_2d_lake_at_rest_figure_shows_still_water_only_with_the_well_balanced_source(tmp_path, scheme, sources,
+                                                                                          times):
+    paths, claim = f2d.figure_lake_at_rest_2d(REG, tmp_path, n=50, times=(0.12, 0.24), scheme=scheme)
     assert [p.name for p in paths] == ["lake_at_rest_2d.png", "lake_at_rest_2d.pdf"]
-    for t in (0.12, 0.24):
-        # Ahead of the pulse (x > 0.15 + steps dx: the hump's right half at t = 0.12) the
-        # lake is at rest to round-off with the well-balanced source and moves by a
-        # fraction of the pulse with the pointwise one (2.3e-2 and 3.8e-3 at n = 100).
-        assert claim[("berthon-foucher", t)] <= 1e-12
-        assert claim[("pointwise-fv", t)] >= 1e-3
+    balanced, pointwise = sources
+    for t in times:
+        # Ahead of the pulse (x > 0.15 + steps x reach: the hump's right half at t = 0.12) the
+        # lake is at rest to round-off with the well-balanced source and moves by a fraction of
+        # the pulse with the pointwise one (cells 2.3e-2 and 3.8e-3 at n = 100; particles
+        # 2.8e-3 at n = 50, 1.9e-3 at n = 100, t = 0.12).
+        assert claim[(balanced, t)] <= 1e-12
+        assert claim[(pointwise, t)] >= 1e-3
     print(json.dumps({f"{s} t={t}": v for (s, t), v in claim.items()}))
