@@ -133,7 +133,7 @@ def broken_plugin(tmp_path_factory):
 
 
 @pytest.mark.parametrize("kind, name, failed", [
-    ("flux", "lopsided", ["mirror-symmetry", "dry-states"]),  # both dry: (q_l + q_r)/2 != 0
+    ("flux", "lopsided", ["mirror-symmetry", "dry-states", "rotational-invariance"]),  # both dry: (q_l + q_r)/2 != 0
     ("flux", "inconsistent", ["consistency", "sonic-consistency"]),
     ("flux", "roe-claims-positive", ["positivity-one-step", "positivity-near-dry"]),
     ("source", "naive-claims-conservative", ["momentum[raised-periodic, sph-wb, jittered]"]),
@@ -149,7 +149,7 @@ def test_a_broken_plugin_fails_and_the_report_names_the_check(broken_plugin, cap
 
 def test_a_failed_flux_contract_skips_the_engine_runs(broken_plugin):
     report = check(load_registry([str(broken_plugin)]), "flux", "lopsided")
-    assert [c.name for c in report.failed] == ["mirror-symmetry", "dry-states"]
+    assert [c.name for c in report.failed] == ["mirror-symmetry", "dry-states", "rotational-invariance"]
     engine = [c for c in report.checks if c.name.startswith(("mass[", "lake-at-rest[", "stoker["))]
     assert engine and all(c.outcome == SKIPPED for c in engine)
 
@@ -173,7 +173,7 @@ def test_a_check_that_raises_fails_with_the_exception_named():
 
 def test_assert_conforms_passes_a_good_plugin_and_names_a_failure(broken_plugin):
     assert assert_conforms("kernel", "gaussian").ok
-    with pytest.raises(AssertionError, match=r"(?s)flux 'lopsided' does not conform.*FAILED: mirror-symmetry, dry-states"):
+    with pytest.raises(AssertionError, match=r"(?s)flux 'lopsided' does not conform.*FAILED: mirror-symmetry, dry-states, rotational-invariance"):
         assert_conforms("flux", "lopsided", plugins=[str(broken_plugin)])
 
 

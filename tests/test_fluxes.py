@@ -7,6 +7,8 @@ compiled function with the Python one. The checks themselves live in :mod:`swebe
 (the battery of ``swebench check flux NAME``); each test here asserts one of them.
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -140,3 +142,23 @@ def test_flux_errors_are_relative_to_the_flux_scale_of_the_states():
     assert checks.flux_scale(2.0, 6.0, 0.0, 7.0, g=1.0) == 20.0  # q u + g h^2 / 2; a dry side counts 0
     assert checks.flux_scale(0.0, 0.0, 1e-13, 0.0) == 0.0
     assert checks.flux_error(3e-3, 0.0) == 3e-3 and checks.flux_error(3e-3, 1e-2) == pytest.approx(0.3)
+
+
+def test_the_flux_battery_checks_every_flux_in_2d_by_rotation():
+    """Every built-in flux is the 1D flux along (1, 0) to the bit, turns with the states and
+    the normal, and is conservative across a face in 2D (1e-12 of the flux scale); a flux that
+    is not mirror-symmetric is not conservative in 2D and fails."""
+    from swebench.kit.checks.flux import flux_rotational_invariance
+
+    for entry in REG.entries("flux"):
+        measure = flux_rotational_invariance(entry.obj)
+        assert measure.ok and measure.value <= 1e-13, (entry.name, measure)
+
+    def left_speed_rusanov(h_l, q_l, h_r, q_r, g):
+        a = abs(q_l / h_l) + math.sqrt(g * h_l) if h_l > 1e-12 else 0.0
+        f_l = (q_l, q_l * q_l / h_l + 0.5 * g * h_l * h_l) if h_l > 1e-12 else (0.0, 0.0)
+        f_r = (q_r, q_r * q_r / h_r + 0.5 * g * h_r * h_r) if h_r > 1e-12 else (0.0, 0.0)
+        return 0.5 * (f_l[0] + f_r[0]) - 0.5 * a * (h_r - h_l), 0.5 * (f_l[1] + f_r[1]) - 0.5 * a * (q_r - q_l)
+
+    measure = flux_rotational_invariance(left_speed_rusanov)
+    assert not measure.ok and measure.value > 1e-3

@@ -1,5 +1,6 @@
 """The battery of numerical fluxes: pointwise contracts (consistency, mirror symmetry, dry
-and near-dry states, sonic points, positivity) and runs of both reference schemes."""
+and near-dry states, rotational invariance in 2D, sonic points, positivity) and runs of both
+reference schemes."""
 
 from __future__ import annotations
 
@@ -102,6 +103,62 @@ def flux_mirror_symmetry(flux) -> Measure:
         error = flux_error(_worst([abs(m_h + f_h), abs(m_q - f_q)]), flux_scale(h_l, q_l, h_r, q_r))
         if not error <= worst:
             worst, where = error, f"worst at U_l = ({h_l:g}, {q_l:g}), U_r = ({h_r:g}, {q_r:g})"
+    return _at_most(worst, 1e-12, where)
+
+
+def rotated(flux):
+    """The flux in 2D as every 2D loop calls it: the engine's ``rotated_flux`` template
+    (normal and tangential parts, the 1D flux on (h, q_n)) bound to this flux, in Python."""
+    from swebench.engine.codegen import TEMPLATE_DIR
+
+    def njit(*args, **options):  # the template's decorator, as a plain Python function
+        return args[0] if args and callable(args[0]) else (lambda function: function)
+
+    namespace = {"njit": njit, "flux": flux}
+    exec(compile((TEMPLATE_DIR / "_rotated_flux.py").read_text(), "_rotated_flux.py", "exec"), namespace)
+    return namespace["rotated_flux"]
+
+
+def _rotate(c, s, x, y):
+    return c * x - s * y, s * x + c * y
+
+
+def flux_rotational_invariance(flux) -> Measure:
+    """The flux in 2D (docs/numerics.md, section 13) on 2000 random pairs of 2D states and
+    normals n, relative to the flux scale S of the normal states: along n = (1, 0) it is the
+    1D flux on (h, q_x) to the bit; rotating the states and n by any angle rotates the flux
+    (tol 1e-12); and it is conservative, G(U_R, U_L; -n) = -G(U_L, U_R; n) (tol 1e-12: what
+    the 1D flux's mirror symmetry gives), so any 1D flux works in 2D unchanged."""
+    G2 = rotated(flux)
+    rng = random.Random(2024)
+    worst, where = 0.0, ""
+    for _ in range(2000):
+        (h_l, q_l), (h_r, q_r) = random_state(rng), random_state(rng)
+        t_l, t_r = (h_l * rng.uniform(-8.0, 8.0), h_r * rng.uniform(-8.0, 8.0))
+        axis = G2(h_l, q_l, t_l, h_r, q_r, t_r, 1.0, 0.0, G, DRY)
+        if axis[:2] != tuple(flux(h_l, q_l, h_r, q_r, G)):
+            return Measure(f"along n = (1, 0): {axis[:2]} != the 1D flux {tuple(flux(h_l, q_l, h_r, q_r, G))}",
+                           False, "the 1D flux to the bit", f"at U_l = ({h_l:g}, {q_l:g}), U_r = ({h_r:g}, {q_r:g})")
+        theta, phi = rng.uniform(0.0, 2.0 * math.pi), rng.uniform(0.0, 2.0 * math.pi)
+        n_x, n_y = math.cos(theta), math.sin(theta)
+        c, s = math.cos(phi), math.sin(phi)
+        # The normal frame's states (q_l, t_l) and (q_r, t_r), in the plane along n.
+        ql_x, ql_y = _rotate(n_x, n_y, q_l, t_l)
+        qr_x, qr_y = _rotate(n_x, n_y, q_r, t_r)
+        f = G2(h_l, ql_x, ql_y, h_r, qr_x, qr_y, n_x, n_y, G, DRY)
+        # Everything turned by phi: the flux turns with it.
+        a_l, b_l = _rotate(c, s, ql_x, ql_y)
+        a_r, b_r = _rotate(c, s, qr_x, qr_y)
+        m_x, m_y = _rotate(c, s, n_x, n_y)
+        turned = G2(h_l, a_l, b_l, h_r, a_r, b_r, m_x, m_y, G, DRY)
+        expected = (f[0], *_rotate(c, s, f[1], f[2]))
+        back = G2(h_r, qr_x, qr_y, h_l, ql_x, ql_y, -n_x, -n_y, G, DRY)
+        scale = flux_scale(h_l, q_l, h_r, q_r) + flux_scale(h_l, t_l, h_r, t_r)
+        error = flux_error(_worst([abs(a - b) for a, b in zip(turned, expected)]
+                                  + [abs(a + b) for a, b in zip(back, f)]), scale)
+        if not error <= worst:
+            worst, where = error, (f"worst at U_l = ({h_l:g}, {q_l:g}, {t_l:g}), U_r = ({h_r:g}, {q_r:g}, {t_r:g}) "
+                                   f"(normal, tangential), n angle {theta:.3f}, turned by {phi:.3f}")
     return _at_most(worst, 1e-12, where)
 
 
@@ -315,6 +372,7 @@ def flux_battery(entry, registry) -> Iterator[Item]:
     yield Item("consistency", True, lambda: flux_consistency(flux))
     yield Item("mirror-symmetry", True, lambda: flux_mirror_symmetry(flux))
     yield Item("dry-states", True, lambda: flux_dry_states(flux))
+    yield Item("rotational-invariance", True, lambda: flux_rotational_invariance(flux))
     yield Item("wet-dam-break", True, lambda: flux_wet_dam_break(flux))
     yield Item("positivity-one-step", positive, lambda: flux_positivity_one_step(flux))
     yield Item("positivity-near-dry", positive, lambda: flux_positivity_one_step(flux, near_dry=True))
