@@ -3,8 +3,9 @@
 docs/numerics.md, "The radial reference" and "Thacker's bowl in 2D".
 
 The default tests run the 2D loops that other default tests compile (hydrostatic upwind +
-HLL, with and without dry cells) on small grids, and the radial solver on a few hundred
-annuli; the convergence studies' targets (EOCs, the 4000-annulus reference) are ``slow``."""
+HLL, with and without dry cells; sph-wb's default 2D particle loop, flat and wet) on small
+grids, and the radial solver on a few hundred annuli; the convergence studies' targets (EOCs,
+the 4000-annulus reference, sph-wb on both scenes) are ``slow``."""
 
 from __future__ import annotations
 
@@ -278,23 +279,110 @@ def test_thacker_2d_converges_at_first_order_and_stays_positive(scheme):
     assert np.all(rates[1:] >= 0.8), (errors, rates)
 
 
+# -- the hybrid scheme sph-wb on the 2D references (docs/numerics.md, section 19) --------------
+
+def run_sph(scene_name, n, operator="sph", scene_=None, **config):
+    """sph-wb on the n x n square lattice (cubic spline, h = dx); scene_ replaces the registered
+    scene (e.g. without its reference)."""
+    config = dict(n=n, operator=operator, **config)
+    if scene_ is None:
+        return run(RunConfig(scene=scene_name, scheme="sph-wb", **config), REG)
+    return run_scene(scene_, scheme="sph-wb", **config)
+
+
+def xy_swap(n):
+    """The permutation of the x-major lattice (particle i n + j at (x_i, y_j)) under x <-> y."""
+    i, j = np.divmod(np.arange(n * n), n)
+    return j * n + i
+
+
+def xy_asymmetry(result, n):
+    """max |h - h(swap)| / max h and max |hu - hv(swap)| / max |hu| of a run on the square lattice."""
+    f = result.fields
+    swap = xy_swap(n)
+    assert np.array_equal(f.positions[swap], f.positions[:, ::-1])
+    return (np.abs(f.h - f.h[swap]).max() / f.h.max(), np.abs(f.q - f.hv[swap]).max() / np.abs(f.q).max())
+
+
+def test_sph_wb_on_the_circular_dam_break_is_symmetric_under_x_y_and_conserves_mass():
+    # The default 2D particle loop (flat, wet, walls); the reference is not needed (exact=None).
+    n = 24
+    result = run_sph("circular-dam-break-2d", n, scene_=replace(scene("circular-dam-break-2d"), exact=None))
+    assert result.ok and result.t_reached == pytest.approx(0.1, rel=1e-15) and result.cost["steps"] > 10
+    h_asym, q_asym = xy_asymmetry(result, n)
+    assert h_asym <= 1e-14 and q_asym <= 1e-14, (h_asym, q_asym)  # measured 1.8e-16, 9.1e-16 at n = 50
+    assert np.max(np.abs(result.fields.q)) > 0.1  # it moves
+    assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+@pytest.mark.slow
+def test_sph_wb_converges_to_the_radial_reference_with_the_consistent_operator():
+    """EOC >= 0.7 in L1(h) with the consistent operator; the raw SPH operator's gradient is 1.3 %
+    off on the lattice at h = dx (its consistency defect), which holds its EOC below 0.7."""
+    errors = {}
+    for operator, levels in (("consistent", (50, 100, 200)), ("sph", (100, 200))):
+        for n in levels:
+            result = run_sph("circular-dam-break-2d", n, operator)
+            assert result.ok and abs(result.metrics["mass_balance"]) <= ROUND_OFF
+            asymmetry = xy_asymmetry(result, n)
+            # Measured at n = 50: sph 1.8e-16, 9.1e-16; consistent (its least-norm solve is not
+            # symmetric to the bit) 5.9e-15, 4.6e-14.
+            assert max(asymmetry) <= (1e-14 if operator == "sph" else 1e-12), (operator, n, asymmetry)
+            errors[operator, n] = result.metrics["l1_h"]
+            defect = result.diagnostics["consistency_defect"]
+            assert (defect <= 1e-12) if operator == "consistent" else (0.01 <= defect <= 0.02), defect
+    rates = eoc([50, 100, 200], [errors["consistent", n] for n in (50, 100, 200)])
+    # Measured: consistent 0.1199, 0.0758, 0.0456 (EOC 0.66, 0.73); sph 0.1246, 0.0808, 0.0506,
+    # 0.0315 at n = 50 ... 400 (EOC 0.62, 0.67, 0.68).
+    assert rates[2] >= 0.7, (errors, rates)
+    assert errors["consistent", 200] < errors["sph", 200]
+    assert eoc([100, 200], [errors["sph", 100], errors["sph", 200]])[1] < 0.7
+
+
+@pytest.mark.slow
+def test_sph_wb_on_thacker_2d_converges_at_first_order_with_the_consistent_operator_and_stays_positive():
+    """EOC >= 0.8 in L1(h), h >= 0 throughout (a depth below -1e-13 scale fails a run; none was
+    clamped), mass to round-off; with the raw SPH operator the EOC falls to 0.45 from 100 to 200
+    (its 1.3 % consistency defect: the error stalls near 1e-2)."""
+    errors = {}
+    for operator, levels in (("consistent", (50, 100, 200)), ("sph", (100, 200))):
+        for n in levels:
+            result = run_sph("thacker-2d", n, operator)
+            assert result.ok, result.reason
+            assert np.min(result.fields.h) >= 0.0 and result.diagnostics["clamped_depths"] == 0
+            assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+            errors[operator, n] = result.metrics["l1_h"]
+    rates = eoc([50, 100, 200], [errors["consistent", n] for n in (50, 100, 200)])
+    # Measured: consistent 5.68e-2, 2.41e-2, 1.08e-2, 4.65e-3 at n = 25 ... 200 (EOC 1.24, 1.16,
+    # 1.21); sph 5.90e-2, 2.85e-2, 1.62e-2, 1.19e-2 (EOC 1.05, 0.81, 0.45).
+    assert np.all(rates[1:] >= 0.8), (errors, rates)
+    assert eoc([100, 200], [errors["sph", 100], errors["sph", 200]])[1] < 0.6
+
+
 # -- the studies -------------------------------------------------------------------------------
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
+SPH_LEVELS = {"thacker_2d.toml": {"sph": [25, 50, 100, 200], "consistent": [25, 50, 100, 200]},
+              "circular_dam_break_2d.toml": {"sph": [50, 100, 200, 400], "consistent": [50, 100, 200]}}
+
+
 @pytest.mark.parametrize("study, scene_name, levels", [("thacker_2d.toml", "thacker-2d", [25, 50, 100, 200]),
                                                         ("circular_dam_break_2d.toml", "circular-dam-break-2d",
                                                          [50, 100, 200, 400, 800])])
-def test_the_2d_reference_studies_sweep_n_for_both_fv_schemes(study, scene_name, levels):
+def test_the_2d_reference_studies_sweep_n_for_both_fv_schemes_and_sph_wb(study, scene_name, levels):
     loaded = load_study(ROOT / "studies" / study)
-    runs = {(c.scheme, c.n) for c in loaded.runs}
+    fv = {(c.scheme, c.n) for c in loaded.runs if c.scheme != "sph-wb"}
+    sph = {(c.operator, c.n) for c in loaded.runs if c.scheme == "sph-wb"}
     assert {c.scene for c in loaded.runs} == {scene_name} and {c.flux for c in loaded.runs} == {"hll"}
-    assert runs == {(s, n) for s in ("hydrostatic-upwind", "hydrostatic-reconstruction") for n in levels}
+    assert fv == {(s, n) for s in ("hydrostatic-upwind", "hydrostatic-reconstruction") for n in levels}
+    assert sph == {(op, n) for op, ns in SPH_LEVELS[study].items() for n in ns}
+    assert all((c.kernel, c.h_ratio, c.layout) == ("cubic-spline", 1.0, "uniform")
+               for c in loaded.runs if c.scheme == "sph-wb")
     for config in loaded.runs:
-        if config.n == levels[0]:
+        if config.n == min(levels[0], *SPH_LEVELS[study]["sph"]):
             config.resolve(REG)  # every name is valid (resolving checks the initial state on the n grid)
-    assert "sph-wb" in (ROOT / "studies" / study).read_text()  # the note for the 2D particle loop
 
 
 def test_the_converge_command_tabulates_a_2d_scene(tmp_path, capsys):
