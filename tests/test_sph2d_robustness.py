@@ -1,0 +1,93 @@
+"""Robustness of sph-wb on irregular 2D particle sets: the causes of the two departures from the
+lake at rest in docs/numerics.md, section 19 ("What breaks the lake at rest on irregular sets").
+
+(a) The ±30 % jittered island with the consistent operator: at rest f_h = ±round-off, so the
+    upwind pair average takes either side's X; where it takes the wetter side of a shoreline
+    pair, the near-dry particle's momentum is coupled X_ij / X_i times more strongly than the
+    time step allows for, and round-off grows exponentially (a factor ~2.8 per step) until it
+    saturates. Shown with two pair averages that differ from ``upwind`` only at rest.
+(b) The hexagonal lattice with the raw SPH operator at h = dx: not a time-step instability
+    (smaller steps do not remove it) but round-off amplified by X-bar ~ 1e7 where the kernel
+    sums do not close (near mirrored walls) and X is nearly flat.
+
+Every test compiles a loop combination of its own (dry areas, experimental averages): ``slow``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from swebench.core.config import RunConfig
+from swebench.core.registry import load_registry
+from swebench.runner.run import run
+
+ROUND_OFF = 1e-12
+JITTERED_ISLAND = dict(scene="lake-island-2d", scheme="sph-wb", n=16, steps=1000, layout="jittered", jitter=0.3,
+                       operator="consistent", h_ratio=1.5)
+
+
+def upwind_drier_at_rest(f_h, x_l, H_l, x_r, H_r):
+    """``upwind``, except that a mass flux at round-off (|f_h| <= 1e-13) takes the drier side."""
+    if abs(f_h) <= 1e-13:
+        if x_l <= x_r:
+            return x_l, (H_l if x_l > 0.0 else H_r)
+        return x_r, (H_r if x_r > 0.0 else H_l)
+    if f_h > 0.0:
+        return x_l, (H_l if x_l > 0.0 else H_r)
+    return x_r, (H_r if x_r > 0.0 else H_l)
+
+
+def upwind_wetter_at_rest(f_h, x_l, H_l, x_r, H_r):
+    """``upwind``, except that a mass flux at round-off (|f_h| <= 1e-13) takes the wetter side."""
+    if abs(f_h) <= 1e-13:
+        if x_l >= x_r:
+            return x_l, (H_l if x_l > 0.0 else H_r)
+        return x_r, (H_r if x_r > 0.0 else H_l)
+    if f_h > 0.0:
+        return x_l, (H_l if x_l > 0.0 else H_r)
+    return x_r, (H_r if x_r > 0.0 else H_l)
+
+
+def at_rest(result, level=0.5):
+    """max |(hu, hv)| and max |h - max(level - Z, 0)| of a run's final fields."""
+    f = result.fields
+    return np.hypot(f.q, f.hv).max(), np.abs(f.h - np.maximum(level - f.z, 0.0)).max()
+
+
+@pytest.mark.slow
+def test_the_jittered_island_breaks_rest_where_the_upwind_average_takes_the_wetter_side_at_rest():
+    registry = load_registry()
+    for name, func in (("upwind-drier-at-rest", upwind_drier_at_rest), ("upwind-wetter-at-rest", upwind_wetter_at_rest)):
+        registry.add_average(name, func, role="pair", reference="an experiment of this test", upwind=True)
+    measured = {}
+    for average in ("upwind", "upwind-drier-at-rest", "upwind-wetter-at-rest"):
+        result = run(RunConfig(pair_average=average, **JITTERED_ISLAND), registry)
+        assert result.status == "ok" and abs(result.metrics["mass_balance"]) <= ROUND_OFF
+        measured[average] = at_rest(result)
+    # Measured max |(hu, hv)|: upwind 5.4e-2, drier side 5.1e-16, wetter side 6.3e-2.
+    assert max(measured["upwind-drier-at-rest"]) <= ROUND_OFF, measured
+    assert measured["upwind-wetter-at-rest"][0] >= 1e-3 and measured["upwind"][0] >= 1e-3, measured
+
+
+@pytest.mark.slow
+def test_the_jittered_island_stays_at_rest_with_a_smaller_time_step():
+    """The growth is a time-step instability of the near-dry particle: CFL 0.35 keeps the lake
+    at rest for 1000 steps with the upwind average, CFL 0.4 does not (nor the default 0.45)."""
+    registry = load_registry()
+    small, large = (run(RunConfig(cfl=cfl, **JITTERED_ISLAND), registry) for cfl in (0.35, 0.4))
+    assert max(at_rest(small)) <= ROUND_OFF, at_rest(small)  # measured 6.6e-16
+    assert at_rest(large)[0] >= 1e-3, at_rest(large)  # measured 5.5e-2
+
+
+@pytest.mark.slow
+def test_the_hexagonal_lattice_with_the_sph_operator_is_not_a_time_step_instability():
+    """h = dx, no correction: the closure defect is 0.14 near the mirrored walls, X-bar leaves
+    its neighbours' range by ~1e7, and over the same time (t ~ 9.6) a step 2.25 times smaller
+    leaves |(hu, hv)| far above round-off (measured 2.9e-4 at CFL 0.45, 2.6e-5 at CFL 0.2)."""
+    registry = load_registry()
+    hexagonal = dict(scene="lake-immersed-2d", scheme="sph-wb", n=16, layout="hexagonal")
+    for cfl, steps in ((0.45, 1000), (0.2, 2250)):
+        result = run(RunConfig(cfl=cfl, steps=steps, **hexagonal), registry)
+        assert result.status == "ok" and result.t_reached == pytest.approx(9.65, abs=0.1)
+        assert result.diagnostics["closure_defect"] >= 0.1 and result.diagnostics["xbar_max_excursion"] >= 1e6
+        assert at_rest(result)[0] >= 1e-6, (cfl, at_rest(result))
