@@ -5,7 +5,8 @@ lake at rest in docs/numerics.md, section 19 ("What breaks the lake at rest on i
     upwind pair average takes either side's X; where it takes the wetter side of a shoreline
     pair, the near-dry particle's momentum is coupled X_ij / X_i times more strongly than the
     time step allows for, and round-off grows exponentially (a factor ~2.8 per step) until it
-    saturates. Shown with two pair averages that differ from ``upwind`` only at rest.
+    saturates. Shown with two pair averages that differ from ``upwind`` only at rest (the drier
+    side keeps every set at rest; no CFL number does).
 (b) The hexagonal lattice with the raw SPH operator at h = dx: not a time-step instability
     (smaller steps do not remove it) but round-off amplified by X-bar ~ 1e7 where the kernel
     sums do not close (near mirrored walls) and X is nearly flat.
@@ -54,29 +55,38 @@ def at_rest(result, level=0.5):
     return np.hypot(f.q, f.hv).max(), np.abs(f.h - np.maximum(level - f.z, 0.0)).max()
 
 
+def jittered_island_at_rest(registry, seed, pair_average="upwind", cfl=0.45):
+    result = run(RunConfig(pair_average=pair_average, cfl=cfl, seed=seed, **JITTERED_ISLAND), registry)
+    assert result.status == "ok" and abs(result.metrics["mass_balance"]) <= ROUND_OFF
+    return at_rest(result)
+
+
 @pytest.mark.slow
 def test_the_jittered_island_breaks_rest_where_the_upwind_average_takes_the_wetter_side_at_rest():
+    """Four jittered sets (seeds 0-3): the upwind average leaves rest on two of them; taking the
+    drier side of a pair whose mass flux is round-off keeps all four at rest, taking the wetter
+    side breaks rest as the upwind average does."""
     registry = load_registry()
     for name, func in (("upwind-drier-at-rest", upwind_drier_at_rest), ("upwind-wetter-at-rest", upwind_wetter_at_rest)):
         registry.add_average(name, func, role="pair", reference="an experiment of this test", upwind=True)
-    measured = {}
-    for average in ("upwind", "upwind-drier-at-rest", "upwind-wetter-at-rest"):
-        result = run(RunConfig(pair_average=average, **JITTERED_ISLAND), registry)
-        assert result.status == "ok" and abs(result.metrics["mass_balance"]) <= ROUND_OFF
-        measured[average] = at_rest(result)
-    # Measured max |(hu, hv)|: upwind 5.4e-2, drier side 5.1e-16, wetter side 6.3e-2.
-    assert max(measured["upwind-drier-at-rest"]) <= ROUND_OFF, measured
-    assert measured["upwind-wetter-at-rest"][0] >= 1e-3 and measured["upwind"][0] >= 1e-3, measured
+    upwind = [jittered_island_at_rest(registry, seed) for seed in range(4)]
+    drier = [jittered_island_at_rest(registry, seed, "upwind-drier-at-rest") for seed in range(4)]
+    wetter = jittered_island_at_rest(registry, 0, "upwind-wetter-at-rest")
+    # Measured max |(hu, hv)|: upwind 5.4e-2, 4.2e-16, 8.1e-6, 5.8e-16; drier side <= 1.0e-15;
+    # wetter side (seed 0) 6.3e-2.
+    assert all(max(m) <= ROUND_OFF for m in drier), drier
+    assert upwind[0][0] >= 1e-3 and upwind[2][0] >= 1e-6 and wetter[0] >= 1e-3, (upwind, wetter)
 
 
 @pytest.mark.slow
-def test_the_jittered_island_stays_at_rest_with_a_smaller_time_step():
-    """The growth is a time-step instability of the near-dry particle: CFL 0.35 keeps the lake
-    at rest for 1000 steps with the upwind average, CFL 0.4 does not (nor the default 0.45)."""
+def test_a_smaller_time_step_does_not_keep_every_jittered_island_at_rest():
+    """The growth is a time-step instability of a near-dry particle coupled to a wetter one, but
+    no CFL number is safe for every set: CFL 0.35 keeps seed 0 at rest (0.4 does not), while
+    seed 2 leaves rest at 0.35 too."""
     registry = load_registry()
-    small, large = (run(RunConfig(cfl=cfl, **JITTERED_ISLAND), registry) for cfl in (0.35, 0.4))
-    assert max(at_rest(small)) <= ROUND_OFF, at_rest(small)  # measured 6.6e-16
-    assert at_rest(large)[0] >= 1e-3, at_rest(large)  # measured 5.5e-2
+    assert max(jittered_island_at_rest(registry, 0, cfl=0.35)) <= ROUND_OFF  # measured 6.5e-16
+    assert jittered_island_at_rest(registry, 0, cfl=0.4)[0] >= 1e-3  # measured 5.5e-2
+    assert jittered_island_at_rest(registry, 2, cfl=0.35)[0] >= 1e-6  # measured 2.3e-5
 
 
 @pytest.mark.slow
