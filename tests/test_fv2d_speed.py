@@ -1,0 +1,68 @@
+"""The 2D cell loop made cheaper per face (docs/numerics.md, "Two dimensions on cells", the
+cost per face): one primitive pass with the y-faces, the axis normals compiled in, the
+tangential velocities once per cell, buffers swapped instead of copied. Its results are
+those of the loop before, bit for bit (the sign of zero included), against fields saved
+from that loop in ``tests/data/fv2d_reference.npz`` (written by running this file).
+
+The default cases use the two 2D loops the default suite compiles anyway (hydrostatic
+upwind + HLL, without and with dry cells); the hydrostatic reconstruction, the
+multi-stage integrator and other fluxes are ``slow``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swebench.core.config import RunConfig
+from swebench.core.registry import load_registry
+from swebench.runner.run import run
+
+REFERENCE = Path(__file__).parent / "data" / "fv2d_reference.npz"
+
+#: (name, config, slow): walls, periodic, transmissive, inflow/outflow edges, dry cells, both
+#: schemes, Euler and SSP-RK2, three fluxes; a few dozen steps at small n.
+CASES = [
+    ("oblique-hu", dict(scene="oblique-riemann-2d", scheme="hydrostatic-upwind", n=24, steps=40), False),
+    ("island-hu", dict(scene="lake-island-2d", scheme="hydrostatic-upwind", n=20, steps=40), False),
+    ("leveque-hu", dict(scene="leveque-hump-2d", scheme="hydrostatic-upwind", n=24, steps=40), False),
+    ("leveque-hr", dict(scene="leveque-hump-2d", scheme="hydrostatic-reconstruction", n=24, steps=40), True),
+    ("goutal-tf-hr-rk2", dict(scene="goutal-tf-2d", scheme="hydrostatic-reconstruction", n=40, steps=40,
+                              integrator="ssp-rk2"), True),
+    ("goutal-sf-hu-rk2", dict(scene="goutal-sf-2d", scheme="hydrostatic-upwind", n=40, steps=40,
+                              integrator="ssp-rk2"), True),
+    ("thacker-hr", dict(scene="thacker-2d", scheme="hydrostatic-reconstruction", n=24, steps=40), True),
+    ("dam-hu-rusanov", dict(scene="circular-dam-break-2d", scheme="hydrostatic-upwind", n=24, steps=30,
+                            flux="rusanov"), True),
+    ("island-hr-hlle", dict(scene="lake-island-2d", scheme="hydrostatic-reconstruction", n=20, steps=40,
+                            flux="hlle"), True),
+]
+
+
+def outcome(config: dict, registry) -> np.ndarray:
+    """The run's fields (h, hu, hv) and its step count, time and smallest and largest dt."""
+    result = run(RunConfig(**config), registry)
+    assert result.status == "ok", result.reason
+    f = result.fields
+    d = result.diagnostics
+    return np.concatenate([f.h, f.q, f.hv, [result.cost["steps"], result.t_reached, d["dt_min"], d["dt_max"]]])
+
+
+@pytest.mark.parametrize("name, config", [
+    pytest.param(name, config, marks=[pytest.mark.slow] if slow else [], id=name) for name, config, slow in CASES])
+def test_the_2d_cell_loop_gives_the_saved_fields_bit_for_bit(registry, name, config):
+    """Every field, the steps and the time steps equal those of the loop before, bit for bit:
+    the same floats with the same signs of zero (compared as bytes)."""
+    expected = np.load(REFERENCE)[name]
+    got = outcome(config, registry)
+    assert got.shape == expected.shape
+    assert np.array_equal(got, expected), f"largest difference {np.max(np.abs(got - expected)):.3g}"
+    assert got.tobytes() == expected.tobytes(), "the fields differ in the sign of a zero"
+
+
+if __name__ == "__main__":  # python tests/test_fv2d_speed.py: write the reference (from the loop before)
+    registry = load_registry()
+    np.savez(sys.argv[1] if len(sys.argv) > 1 else REFERENCE,
+             **{name: outcome(config, registry) for name, config, _ in CASES})
