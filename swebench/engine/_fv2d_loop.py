@@ -4,9 +4,8 @@
 # flat, cell (i, j) at k = i * (ny + 2) + j, so that every array is one row of a stack:
 #   U = (h, hu, hv)                       the state, also NEW (the next state; the two swap
 #                                         after each step) and START (U^n)
-#   P = (H, X, Q_x, Q_y, T_x, T_y)        primitives on W = (H, H u, H v): the normal discharges
-#       W . n and tangential velocities (W . t) / H of the x-faces (n = (1, 0)) and the y-faces
-#       (n = (0, 1)); with HYDROSTATIC_RECONSTRUCTION (H, X, u, v, -, -)
+#   P = (H, X, W_x, W_y, C_x, C_y)        primitives on W = (H, H u, H v), speeds |u| + c, |v| + c;
+#       with HYDROSTATIC_RECONSTRUCTION W_x / H and W_y / H in the slots of W
 #   FX, FY = (f_h, f_qx, f_qy, a, b)      x-faces (k, k + ny + 2) at k and y-faces (k, k + 1) at k:
 #       fluxes, and the face values the source needs (a, b) = the upwind (X, H), or the squared
 #       reconstructed depths (h_{f-}^2, h_{f+}^2) with HYDROSTATIC_RECONSTRUCTION.
@@ -66,29 +65,10 @@ def apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol):
 
 
 # The faces along the axes: rotated_flux (_rotated_flux.py) with n = (1, 0) on the x-faces and
-# n = (0, 1) on the y-faces written out, its arithmetic to the bit. The factors 1 are left
-# out (x * 1 = x exactly); the terms times 0 are kept, since they decide the sign of a zero
-# (a wall ghost's normal discharge -0 plus 0 * q_t is +0) and the results must stay those of
-# rotated_flux bit for bit. The tangential velocity q_t / H of each side is a cell's own
-# (docs/numerics.md, "Two dimensions on cells", the cost per face), so it is computed once
-# per cell in the primitive pass (slots T_x, T_y of P) instead of once per face.
-
-
-@njit(cache=True, inline="always")
-def x_face_flux(h_l, qn_l, vt_l, h_r, qn_r, vt_r, g):
-    """rotated_flux with n = (1, 0) (t = (0, 1)) from the sides' normal discharges and
-    tangential velocities: (f_h, f_qx, f_qy)."""
-    f_h, f_n = flux(h_l, qn_l, h_r, qn_r, g)
-    f_t = f_h * (vt_l if f_h > 0.0 else vt_r)
-    return f_h, f_n - f_t * 0.0, f_n * 0.0 + f_t
-
-
-@njit(cache=True, inline="always")
-def y_face_flux(h_l, qn_l, vt_l, h_r, qn_r, vt_r, g):
-    """rotated_flux with n = (0, 1) (t = (-1, 0)): (f_h, f_qx, f_qy)."""
-    f_h, f_n = flux(h_l, qn_l, h_r, qn_r, g)
-    f_t = f_h * (vt_l if f_h > 0.0 else vt_r)
-    return f_h, f_n * 0.0 - f_t, f_n + f_t * 0.0
+# n = (0, 1) on the y-faces written out, its arithmetic to the bit, compiled per axis. The
+# factors 1 are left out (x * 1 = x exactly); the terms times 0 are kept, since they decide
+# the sign of a zero (a wall ghost's normal discharge -0 plus 0 * q_t is +0) and the results
+# must stay rotated_flux's bit for bit.
 
 
 @njit(cache=True, inline="always")
@@ -98,146 +78,118 @@ def tangential_velocity(qt, h, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def primitives_cells_2d(k0, k1, h, qx, qy, z, P, g, dry_tol):
-    """The primitives of the cells k0 <= k < k1: what _common.primitives gives for (h, hu) and
-    for (h, hv), to the bit (one sqrt(g H) serves both speeds), and per axis the normal
-    discharge and the tangential velocity of W; returns their largest speeds (|u| + c,
-    |v| + c). HYDROSTATIC_RECONSTRUCTION keeps the velocities (u, v) of W in the slots of
-    the discharges instead: its faces rebuild the discharges on reconstructed depths."""
-    H, X, QX, QY, TX, TY = P[0], P[1], P[2], P[3], P[4], P[5]
-    c_x = 0.0
-    c_y = 0.0
-    for k in range(k0, k1):
-        hi = h[k]
-        u = qx[k] / hi if hi > dry_tol else 0.0
-        v = qy[k] / hi if hi > dry_tol else 0.0
-        if HX_VARIABLES:
-            Hi = hi + z[k]
-            Xi = hi / Hi if Hi > 0.0 else 1.0
+def axis_flux(along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r, g, dry_tol):
+    """rotated_flux(h_l, qx_l, qy_l, h_r, qx_r, qy_r, n, g, dry_tol) with n = (1, 0) if
+    along_x else (0, 1) (t = (0, 1), (-1, 0)), to the bit: (f_h, f_qx, f_qy)."""
+    if along_x:
+        f_h, f_n = flux(h_l, qx_l + qy_l * 0.0, h_r, qx_r + qy_r * 0.0, g)
+        if f_h > 0.0:
+            f_t = f_h * tangential_velocity(qy_l - qx_l * 0.0, h_l, dry_tol)
         else:
-            Hi = hi
-            Xi = 1.0
-        H[k] = Hi
-        X[k] = Xi
-        w_x = Hi * u
-        w_y = Hi * v
-        c = math.sqrt(g * Hi)
-        c_x = max(c_x, abs(u) + c)
-        c_y = max(c_y, abs(v) + c)
-        if HYDROSTATIC_RECONSTRUCTION:
-            QX[k] = w_x / Hi if Hi > dry_tol else 0.0
-            QY[k] = w_y / Hi if Hi > dry_tol else 0.0
-        else:
-            QX[k] = w_x + w_y * 0.0  # q . n, n = (1, 0)
-            QY[k] = w_x * 0.0 + w_y  # q . n, n = (0, 1)
-            TX[k] = tangential_velocity(w_y - w_x * 0.0, Hi, dry_tol)  # q . t / H, t = (0, 1)
-            TY[k] = tangential_velocity(w_y * 0.0 - w_x, Hi, dry_tol)  # t = (-1, 0)
-    return c_x, c_y
+            f_t = f_h * tangential_velocity(qy_r - qx_r * 0.0, h_r, dry_tol)
+        return f_h, f_n - f_t * 0.0, f_n * 0.0 + f_t
+    f_h, f_n = flux(h_l, qx_l * 0.0 + qy_l, h_r, qx_r * 0.0 + qy_r, g)
+    if f_h > 0.0:
+        f_t = f_h * tangential_velocity(qy_l * 0.0 - qx_l, h_l, dry_tol)
+    else:
+        f_t = f_h * tangential_velocity(qy_r * 0.0 - qx_r, h_r, dry_tol)
+    return f_h, f_n * 0.0 - f_t, f_n + f_t * 0.0
 
 
-@njit(cache=True, inline="always")
-def store_face(F, k, f_h, f_x, f_y, a, b):
-    F[0, k] = f_h
-    F[1, k] = f_x
-    F[2, k] = f_y
-    F[3, k] = a
-    F[4, k] = b
+@njit(cache=True, parallel=PARALLEL)
+def velocities_of_w(H, Wx, Wy, dry_tol):
+    """HYDROSTATIC_RECONSTRUCTION: W_x / H and W_y / H once per cell, in place (the faces used
+    to divide at both sides of every face), vectorised."""
+    for k in prange(H.size):
+        Hk = H[k]
+        Wx[k] = Wx[k] / Hk if Hk > dry_tol else 0.0
+        Wy[k] = Wy[k] / Hk if Hk > dry_tol else 0.0
 
 
 @njit(cache=True, inline="always")
 def face(F, k, r, along_x, P, z, g, dry_tol):
     """The face between cells k and r (r = k + ny2 on an x-face, k + 1 on a y-face): its
     fluxes and the face values (a, b) the source needs, into F at k."""
-    H, X, QX, QY, TX, TY = P[0], P[1], P[2], P[3], P[4], P[5]
+    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
     if HYDROSTATIC_RECONSTRUCTION:
-        # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004).
+        # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004);
+        # the slots of W hold the velocities here (velocities_of_w).
         z_star = max(z[k], z[r])
         h_l = max(0.0, H[k] + z[k] - z_star)
         h_r = max(0.0, H[r] + z[r] - z_star)
-        qx_l, qy_l = h_l * QX[k], h_l * QY[k]
-        qx_r, qy_r = h_r * QX[r], h_r * QY[r]
-        if along_x:
-            f_h, f_n = flux(h_l, qx_l + qy_l * 0.0, h_r, qx_r + qy_r * 0.0, g)
-            if f_h > 0.0:
-                v_t = tangential_velocity(qy_l - qx_l * 0.0, h_l, dry_tol)
-            else:
-                v_t = tangential_velocity(qy_r - qx_r * 0.0, h_r, dry_tol)
-            f_t = f_h * v_t
-            f_x, f_y = f_n - f_t * 0.0, f_n * 0.0 + f_t
-        else:
-            f_h, f_n = flux(h_l, qx_l * 0.0 + qy_l, h_r, qx_r * 0.0 + qy_r, g)
-            if f_h > 0.0:
-                v_t = tangential_velocity(qy_l * 0.0 - qx_l, h_l, dry_tol)
-            else:
-                v_t = tangential_velocity(qy_r * 0.0 - qx_r, h_r, dry_tol)
-            f_t = f_h * v_t
-            f_x, f_y = f_n * 0.0 - f_t, f_n + f_t * 0.0
-        store_face(F, k, f_h, f_x, f_y, h_l * h_l, h_r * h_r)
+        f_h, f_x, f_y = axis_flux(along_x, h_l, h_l * Wx[k], h_l * Wy[k], h_r, h_r * Wx[r], h_r * Wy[r], g, dry_tol)
+        F[0, k] = f_h
+        F[1, k] = f_x
+        F[2, k] = f_y
+        F[3, k] = h_l * h_l
+        F[4, k] = h_r * h_r
     else:
-        if along_x:
-            f_h, f_x, f_y = x_face_flux(H[k], QX[k], TX[k], H[r], QX[r], TX[r], g)
-        else:
-            f_h, f_x, f_y = y_face_flux(H[k], QY[k], TY[k], H[r], QY[r], TY[r], g)
+        f_h, f_x, f_y = axis_flux(along_x, H[k], Wx[k], Wy[k], H[r], Wx[r], Wy[r], g, dry_tol)
         x_f, H_f = pair_average(f_h, X[k], H[k], X[r], H[r])
-        store_face(F, k, x_f * f_h, x_f * f_x, x_f * f_y, x_f, H_f)
+        F[0, k] = x_f * f_h
+        F[1, k] = x_f * f_x
+        F[2, k] = x_f * f_y
+        F[3, k] = x_f
+        F[4, k] = H_f
 
 
 @njit(cache=True, inline="always")
-def primitives_and_y_faces_row(i, nx, ny, U, z, g, dry_tol, P, FY):
-    """Row i's primitives and, on a real row (1 <= i <= nx), its y-faces (k, k + 1), j =
-    0..ny, which read this row alone; returns the row's largest speeds on the cells of the
-    x-faces (j = 1..ny, rows 0..nx + 1) and of the y-faces (j = 0..ny + 1, rows 1..nx), the
-    cells the face passes took them from before. A ghost row's cells j = 1..ny only: the
-    corners are never read."""
-    h, qx, qy = U[0], U[1], U[2]
-    base = i * (ny + 2)
-    c_x, c_y = primitives_cells_2d(base + 1, base + ny + 1, h, qx, qy, z, P, g, dry_tol)
-    if i < 1 or i > nx:
-        return c_x, 0.0
-    c_y = max(c_y, primitives_cells_2d(base, base + 1, h, qx, qy, z, P, g, dry_tol)[1])
-    c_y = max(c_y, primitives_cells_2d(base + ny + 1, base + ny + 2, h, qx, qy, z, P, g, dry_tol)[1])
-    for k in range(base, base + ny + 1):
-        face(FY, k, k + 1, False, P, z, g, dry_tol)
-    return c_x, c_y
+def axis_faces_row(along_x, i, amax, P, z, g, dry_tol, F, C, stride, j0, j1, ny2):
+    """The faces between cells k = i ny2 + j and k + stride, j0 <= j < j1 (one row of faces);
+    returns max(amax, the largest speed C of their cells)."""
+    for j in range(j0, j1):
+        k = i * ny2 + j
+        r = k + stride
+        face(F, k, r, along_x, P, z, g, dry_tol)
+        amax = max(amax, C[k], C[r])
+    return amax
 
 
 @njit(cache=True, parallel=PARALLEL)
-def primitives_and_y_faces(nx, ny, U, z, g, dry_tol, P, FY):
-    """primitives_and_y_faces_row on every row 0..nx + 1 (with PARALLEL on the threads, each
-    row's speeds to its own slot); returns the largest speeds (a_x, a_y)."""
-    if PARALLEL:
-        row_x = np.empty(nx + 2)
-        row_y = np.empty(nx + 2)
-        for i in prange(nx + 2):
-            row_x[i], row_y[i] = primitives_and_y_faces_row(i, nx, ny, U, z, g, dry_tol, P, FY)
-        return largest(row_x), largest(row_y)
-    a_x = 0.0
-    a_y = 0.0
-    for i in range(nx + 2):
-        c_x, c_y = primitives_and_y_faces_row(i, nx, ny, U, z, g, dry_tol, P, FY)
-        a_x = max(a_x, c_x)
-        a_y = max(a_y, c_y)
-    return a_x, a_y
-
-
-@njit(cache=True, parallel=PARALLEL)
-def x_faces(nx, ny, z, g, dry_tol, P, FX):
-    """The x-faces (k, k + ny + 2) of rows i = 0..nx, j = 1..ny (each row on its own with
-    PARALLEL: a face is written by its row alone)."""
+def x_faces(P, z, g, dry_tol, FX, nx, ny):
+    """The x-faces (k, k + ny + 2), rows i = 0..nx, j = 1..ny; returns the largest speed C_x of
+    their cells. With PARALLEL the rows go to the threads (each face is written by its row
+    alone) and their largest speeds are combined after."""
     ny2 = ny + 2
-    for i in prange(nx + 1):
-        for k in range(i * ny2 + 1, i * ny2 + ny + 1):
-            face(FX, k, k + ny2, True, P, z, g, dry_tol)
+    amax = 0.0
+    if PARALLEL:
+        row_max = np.empty(nx + 1)
+        for i in prange(nx + 1):
+            row_max[i] = axis_faces_row(True, i, 0.0, P, z, g, dry_tol, FX, P[4], ny2, 1, ny + 1, ny2)
+        return largest(row_max)
+    for i in range(nx + 1):
+        amax = axis_faces_row(True, i, amax, P, z, g, dry_tol, FX, P[4], ny2, 1, ny + 1, ny2)
+    return amax
+
+
+@njit(cache=True, parallel=PARALLEL)
+def y_faces(P, z, g, dry_tol, FY, nx, ny):
+    """The y-faces (k, k + 1), rows i = 1..nx, j = 0..ny; returns the largest speed C_y of
+    their cells (threads as x_faces)."""
+    ny2 = ny + 2
+    amax = 0.0
+    if PARALLEL:
+        row_max = np.empty(nx)
+        for i in prange(1, nx + 1):
+            row_max[i - 1] = axis_faces_row(False, i, 0.0, P, z, g, dry_tol, FY, P[5], 1, 0, ny + 1, ny2)
+        return largest(row_max)
+    for i in range(1, nx + 1):
+        amax = axis_faces_row(False, i, amax, P, z, g, dry_tol, FY, P[5], 1, 0, ny + 1, ny2)
+    return amax
 
 
 @njit(cache=True)
 def state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY):
-    """Ghosts, primitive variables and the fluxes of every face of the state U, in two
-    passes (the primitives with the y-faces row by row, then the x-faces); returns the
+    """Ghosts, primitive variables and the fluxes of every face of the state U; returns the
     largest speeds (a_x, a_y) on the x- and y-faces."""
     apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol)
-    a_x, a_y = primitives_and_y_faces(nx, ny, U, z, g, dry_tol, P, FY)
-    x_faces(nx, ny, z, g, dry_tol, P, FX)
+    # The 1D primitives, once per axis (H and X come out the same both times).
+    primitives(U[0], U[1], z, P[0], P[1], P[2], P[4], g, dry_tol)
+    primitives(U[0], U[2], z, P[0], P[1], P[3], P[5], g, dry_tol)
+    if HYDROSTATIC_RECONSTRUCTION:
+        velocities_of_w(P[0], P[2], P[3], dry_tol)
+    a_x = x_faces(P, z, g, dry_tol, FX, nx, ny)
+    a_y = y_faces(P, z, g, dry_tol, FY, nx, ny)
     return a_x, a_y
 
 
