@@ -18,25 +18,27 @@ import pytest
 
 from swebench.core.config import RunConfig
 from swebench.core.registry import load_registry
+from swebench.engine import simulate
 from swebench.runner.run import run
 
 REFERENCE = Path(__file__).parent / "data" / "fv2d_reference.npz"
 
 #: (name, config, slow): walls, periodic, transmissive, inflow/outflow edges, dry cells, both
-#: schemes, Euler and SSP-RK2, three fluxes; a few dozen steps at small n.
+#: schemes, Euler and SSP-RK2, three fluxes; a few dozen steps at small n, odd and even
+#: numbers of steps (the state ends in either buffer).
 CASES = [
     ("oblique-hu", dict(scene="oblique-riemann-2d", scheme="hydrostatic-upwind", n=24, steps=40), False),
-    ("island-hu", dict(scene="lake-island-2d", scheme="hydrostatic-upwind", n=20, steps=40), False),
-    ("leveque-hu", dict(scene="leveque-hump-2d", scheme="hydrostatic-upwind", n=24, steps=40), False),
+    ("island-hu", dict(scene="lake-island-2d", scheme="hydrostatic-upwind", n=20, steps=41), False),
+    ("leveque-hu", dict(scene="leveque-hump-2d", scheme="hydrostatic-upwind", n=24, steps=25), False),
     ("leveque-hr", dict(scene="leveque-hump-2d", scheme="hydrostatic-reconstruction", n=24, steps=40), True),
-    ("goutal-tf-hr-rk2", dict(scene="goutal-tf-2d", scheme="hydrostatic-reconstruction", n=40, steps=40,
+    ("goutal-tf-hr-rk2", dict(scene="goutal-tf-2d", scheme="hydrostatic-reconstruction", n=40, steps=41,
                               integrator="ssp-rk2"), True),
     ("goutal-sf-hu-rk2", dict(scene="goutal-sf-2d", scheme="hydrostatic-upwind", n=40, steps=40,
                               integrator="ssp-rk2"), True),
-    ("thacker-hr", dict(scene="thacker-2d", scheme="hydrostatic-reconstruction", n=24, steps=40), True),
+    ("thacker-hr", dict(scene="thacker-2d", scheme="hydrostatic-reconstruction", n=24, steps=33), True),
     ("dam-hu-rusanov", dict(scene="circular-dam-break-2d", scheme="hydrostatic-upwind", n=24, steps=30,
                             flux="rusanov"), True),
-    ("island-hr-hlle", dict(scene="lake-island-2d", scheme="hydrostatic-reconstruction", n=20, steps=40,
+    ("island-hr-hlle", dict(scene="lake-island-2d", scheme="hydrostatic-reconstruction", n=20, steps=41,
                             flux="hlle"), True),
 ]
 
@@ -60,6 +62,16 @@ def test_the_2d_cell_loop_gives_the_saved_fields_bit_for_bit(registry, name, con
     assert got.shape == expected.shape
     assert np.array_equal(got, expected), f"largest difference {np.max(np.abs(got - expected)):.3g}"
     assert got.tobytes() == expected.tobytes(), "the fields differ in the sign of a zero"
+
+
+def test_a_run_in_chunks_of_odd_length_gives_the_saved_fields(registry, monkeypatch):
+    """The driver resumes the loop every 7 steps here (CHUNK_WORK): after each call the state
+    is back in U whichever buffer the swaps left it in, and the run is the saved one."""
+    name, config, _ = CASES[2]
+    cells = 24 * 12
+    monkeypatch.setattr(simulate, "CHUNK_WORK", 7 * 3 * cells)
+    got = outcome(config, registry)
+    assert got.tobytes() == np.load(REFERENCE)[name].tobytes()
 
 
 if __name__ == "__main__":  # python tests/test_fv2d_speed.py: write the reference (from the loop before)
