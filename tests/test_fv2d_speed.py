@@ -1,8 +1,8 @@
-"""The 2D cell loop made cheaper per face (docs/numerics.md, "Two dimensions on cells", the
-cost per face): one primitive pass with the y-faces, the axis normals compiled in, the
-tangential velocities once per cell, buffers swapped instead of copied. Its results are
-those of the loop before, bit for bit (the sign of zero included), against fields saved
-from that loop in ``tests/data/fv2d_reference.npz`` (written by running this file).
+"""The 2D cell loop made cheaper per face (docs/numerics.md, section 20, "The cost per
+face"): the axis normals compiled into the face passes, the hydrostatic reconstruction's
+velocities once per cell, U and NEW swapped instead of copied. Its results are those of the
+loop before, bit for bit (the sign of zero included), against fields saved from that loop in
+``tests/data/fv2d_reference.npz`` (written by running this file with the loop before).
 
 The default cases use the two 2D loops the default suite compiles anyway (hydrostatic
 upwind + HLL, without and with dry cells); the hydrostatic reconstruction, the
