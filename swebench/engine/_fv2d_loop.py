@@ -2,8 +2,10 @@
 # dimensions on cells"); see codegen.py. Built after _common.py and _rotated_flux.py.
 # The (nx + 2) x (ny + 2) cells, real ones 1..nx by 1..ny inside one ghost layer, are stored
 # flat, cell (i, j) at k = i * (ny + 2) + j, so that every array is one row of a stack:
-#   U = (h, hu, hv)                       the state, also NEW (the next state) and START (U^n)
-#   P = (H, X, W_x, W_y, C_x, C_y)        primitives on W = (H, H u, H v), speeds |u| + c, |v| + c
+#   U = (h, hu, hv)                       the state, also NEW (the next state; the two swap
+#                                         after each step) and START (U^n)
+#   P = (H, X, W_x, W_y, C_x, C_y)        primitives on W = (H, H u, H v), speeds |u| + c, |v| + c;
+#       with HYDROSTATIC_RECONSTRUCTION W_x / H and W_y / H in the slots of W
 #   FX, FY = (f_h, f_qx, f_qy, a, b)      x-faces (k, k + ny + 2) at k and y-faces (k, k + 1) at k:
 #       fluxes, and the face values the source needs (a, b) = the upwind (X, H), or the squared
 #       reconstructed depths (h_{f-}^2, h_{f+}^2) with HYDROSTATIC_RECONSTRUCTION.
@@ -62,59 +64,117 @@ def apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol):
             fill_ghost(h, qy, qx, ghost, mirror, edge, kinds[2 + side], values[2 + side], g, dry_tol)
 
 
+# The faces along the axes: rotated_flux (_rotated_flux.py) with n = (1, 0) on the x-faces and
+# n = (0, 1) on the y-faces written out, its arithmetic to the bit, compiled per axis. The
+# factors 1 are left out (x * 1 = x exactly); the terms times 0 are kept, since they decide
+# the sign of a zero (a wall ghost's normal discharge -0 plus 0 * q_t is +0) and the results
+# must stay rotated_flux's bit for bit.
+
+
 @njit(cache=True, inline="always")
-def axis_fluxes_row(i, amax, P, z, g, dry_tol, F, C, stride, n_x, n_y, j0, j1, ny2):
-    """Fluxes of the faces between cells k = i ny2 + j and k + stride, j0 <= j < j1 (one row
-    of faces), in the direction (n_x, n_y) of the axis; returns max(amax, the largest speed C
-    of their cells)."""
+def tangential_velocity(qt, h, dry_tol):
+    """q_t / h, 0 on a dry side (rotated_flux's v_t)."""
+    return qt / h if h > dry_tol else 0.0
+
+
+@njit(cache=True, inline="always")
+def axis_flux(along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r, g, dry_tol):
+    """rotated_flux(h_l, qx_l, qy_l, h_r, qx_r, qy_r, n, g, dry_tol) with n = (1, 0) if
+    along_x else (0, 1) (t = (0, 1), (-1, 0)), to the bit: (f_h, f_qx, f_qy)."""
+    if along_x:
+        f_h, f_n = flux(h_l, qx_l + qy_l * 0.0, h_r, qx_r + qy_r * 0.0, g)
+        if f_h > 0.0:
+            f_t = f_h * tangential_velocity(qy_l - qx_l * 0.0, h_l, dry_tol)
+        else:
+            f_t = f_h * tangential_velocity(qy_r - qx_r * 0.0, h_r, dry_tol)
+        return f_h, f_n - f_t * 0.0, f_n * 0.0 + f_t
+    f_h, f_n = flux(h_l, qx_l * 0.0 + qy_l, h_r, qx_r * 0.0 + qy_r, g)
+    if f_h > 0.0:
+        f_t = f_h * tangential_velocity(qy_l * 0.0 - qx_l, h_l, dry_tol)
+    else:
+        f_t = f_h * tangential_velocity(qy_r * 0.0 - qx_r, h_r, dry_tol)
+    return f_h, f_n * 0.0 - f_t, f_n + f_t * 0.0
+
+
+@njit(cache=True, parallel=PARALLEL)
+def velocities_of_w(H, Wx, Wy, dry_tol):
+    """HYDROSTATIC_RECONSTRUCTION: W_x / H and W_y / H once per cell, in place (the faces used
+    to divide at both sides of every face), vectorised."""
+    for k in prange(H.size):
+        Hk = H[k]
+        Wx[k] = Wx[k] / Hk if Hk > dry_tol else 0.0
+        Wy[k] = Wy[k] / Hk if Hk > dry_tol else 0.0
+
+
+@njit(cache=True, inline="always")
+def face(F, k, r, along_x, P, z, g, dry_tol):
+    """The face between cells k and r (r = k + ny2 on an x-face, k + 1 on a y-face): its
+    fluxes and the face values (a, b) the source needs, into F at k."""
     H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    if HYDROSTATIC_RECONSTRUCTION:
+        # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004);
+        # the slots of W hold the velocities here (velocities_of_w).
+        z_star = max(z[k], z[r])
+        h_l = max(0.0, H[k] + z[k] - z_star)
+        h_r = max(0.0, H[r] + z[r] - z_star)
+        f_h, f_x, f_y = axis_flux(along_x, h_l, h_l * Wx[k], h_l * Wy[k], h_r, h_r * Wx[r], h_r * Wy[r], g, dry_tol)
+        F[0, k] = f_h
+        F[1, k] = f_x
+        F[2, k] = f_y
+        F[3, k] = h_l * h_l
+        F[4, k] = h_r * h_r
+    else:
+        f_h, f_x, f_y = axis_flux(along_x, H[k], Wx[k], Wy[k], H[r], Wx[r], Wy[r], g, dry_tol)
+        x_f, H_f = pair_average(f_h, X[k], H[k], X[r], H[r])
+        F[0, k] = x_f * f_h
+        F[1, k] = x_f * f_x
+        F[2, k] = x_f * f_y
+        F[3, k] = x_f
+        F[4, k] = H_f
+
+
+@njit(cache=True, inline="always")
+def axis_faces_row(along_x, i, amax, P, z, g, dry_tol, F, C, stride, j0, j1, ny2):
+    """The faces between cells k = i ny2 + j and k + stride, j0 <= j < j1 (one row of faces);
+    returns max(amax, the largest speed C of their cells)."""
     for j in range(j0, j1):
         k = i * ny2 + j
         r = k + stride
-        if HYDROSTATIC_RECONSTRUCTION:
-            # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004).
-            z_star = max(z[k], z[r])
-            h_l = max(0.0, H[k] + z[k] - z_star)
-            h_r = max(0.0, H[r] + z[r] - z_star)
-            u_l = Wx[k] / H[k] if H[k] > dry_tol else 0.0
-            v_l = Wy[k] / H[k] if H[k] > dry_tol else 0.0
-            u_r = Wx[r] / H[r] if H[r] > dry_tol else 0.0
-            v_r = Wy[r] / H[r] if H[r] > dry_tol else 0.0
-            f_h, f_x, f_y = rotated_flux(h_l, h_l * u_l, h_l * v_l, h_r, h_r * u_r, h_r * v_r, n_x, n_y, g,
-                                         dry_tol)
-            F[0, k] = f_h
-            F[1, k] = f_x
-            F[2, k] = f_y
-            F[3, k] = h_l * h_l
-            F[4, k] = h_r * h_r
-        else:
-            f_h, f_x, f_y = rotated_flux(H[k], Wx[k], Wy[k], H[r], Wx[r], Wy[r], n_x, n_y, g, dry_tol)
-            x_f, H_f = pair_average(f_h, X[k], H[k], X[r], H[r])
-            F[0, k] = x_f * f_h
-            F[1, k] = x_f * f_x
-            F[2, k] = x_f * f_y
-            F[3, k] = x_f
-            F[4, k] = H_f
+        face(F, k, r, along_x, P, z, g, dry_tol)
         amax = max(amax, C[k], C[r])
     return amax
 
 
 @njit(cache=True, parallel=PARALLEL)
-def axis_fluxes(P, z, g, dry_tol, F, C, stride, n_x, n_y, i0, i1, j0, j1, ny2):
-    """Fluxes of the faces between cells k = i ny2 + j and k + stride, i0 <= i < i1 and
-    j0 <= j < j1, in the direction (n_x, n_y) of the axis; returns the largest speed C of
-    their cells (C_x on x-faces, C_y on y-faces). With PARALLEL the rows go to the threads
-    (each face is written by its row alone) and their largest speeds are combined after."""
+def x_faces(P, z, g, dry_tol, FX, nx, ny):
+    """The x-faces (k, k + ny + 2), rows i = 0..nx, j = 1..ny; returns the largest speed C_x of
+    their cells. With PARALLEL the rows go to the threads (each face is written by its row
+    alone) and their largest speeds are combined after."""
+    ny2 = ny + 2
     amax = 0.0
     if PARALLEL:
-        row_max = np.empty(i1 - i0)
-        for i in prange(i0, i1):
-            row_max[i - i0] = axis_fluxes_row(i, 0.0, P, z, g, dry_tol, F, C, stride, n_x, n_y, j0, j1, ny2)
-        for m in range(i1 - i0):
-            amax = max(amax, row_max[m])
-        return amax
-    for i in range(i0, i1):
-        amax = axis_fluxes_row(i, amax, P, z, g, dry_tol, F, C, stride, n_x, n_y, j0, j1, ny2)
+        row_max = np.empty(nx + 1)
+        for i in prange(nx + 1):
+            row_max[i] = axis_faces_row(True, i, 0.0, P, z, g, dry_tol, FX, P[4], ny2, 1, ny + 1, ny2)
+        return largest(row_max)
+    for i in range(nx + 1):
+        amax = axis_faces_row(True, i, amax, P, z, g, dry_tol, FX, P[4], ny2, 1, ny + 1, ny2)
+    return amax
+
+
+@njit(cache=True, parallel=PARALLEL)
+def y_faces(P, z, g, dry_tol, FY, nx, ny):
+    """The y-faces (k, k + 1), rows i = 1..nx, j = 0..ny; returns the largest speed C_y of
+    their cells (threads as x_faces)."""
+    ny2 = ny + 2
+    amax = 0.0
+    if PARALLEL:
+        row_max = np.empty(nx)
+        for i in prange(1, nx + 1):
+            row_max[i - 1] = axis_faces_row(False, i, 0.0, P, z, g, dry_tol, FY, P[5], 1, 0, ny + 1, ny2)
+        return largest(row_max)
+    for i in range(1, nx + 1):
+        amax = axis_faces_row(False, i, amax, P, z, g, dry_tol, FY, P[5], 1, 0, ny + 1, ny2)
     return amax
 
 
@@ -122,13 +182,14 @@ def axis_fluxes(P, z, g, dry_tol, F, C, stride, n_x, n_y, i0, i1, j0, j1, ny2):
 def state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY):
     """Ghosts, primitive variables and the fluxes of every face of the state U; returns the
     largest speeds (a_x, a_y) on the x- and y-faces."""
-    ny2 = ny + 2
     apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol)
     # The 1D primitives, once per axis (H and X come out the same both times).
     primitives(U[0], U[1], z, P[0], P[1], P[2], P[4], g, dry_tol)
     primitives(U[0], U[2], z, P[0], P[1], P[3], P[5], g, dry_tol)
-    a_x = axis_fluxes(P, z, g, dry_tol, FX, P[4], ny2, 1.0, 0.0, 0, nx + 1, 1, ny + 1, ny2)
-    a_y = axis_fluxes(P, z, g, dry_tol, FY, P[5], 1, 0.0, 1.0, 1, nx + 1, 0, ny + 1, ny2)
+    if HYDROSTATIC_RECONSTRUCTION:
+        velocities_of_w(P[0], P[2], P[3], dry_tol)
+    a_x = x_faces(P, z, g, dry_tol, FX, nx, ny)
+    a_y = y_faces(P, z, g, dry_tol, FY, nx, ny)
     return a_x, a_y
 
 
@@ -278,8 +339,12 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
              steady_tol, max_dt_halvings, P, FX, FY, NEW, START, diag):
     """Steps of the 2D finite-volume scheme with the compiled-in integrator until t_end (or
     failure, or steady state); resumable like _fv_loop.fv_run. The time step is
-    dt = cfl min(dx / a_x, dy / a_y) (docs/numerics.md, "Two dimensions on cells")."""
+    dt = cfl min(dx / a_x, dy / a_y) (docs/numerics.md, "Two dimensions on cells").
+    The accepted step's NEW becomes the state by swapping the two buffers (no copy); the
+    state is copied back into U once at the end if it was left in NEW's buffer."""
     ny2 = ny + 2
+    state, spare = U, NEW
+    swapped = False
     t = diag[D_TIME]
     step = int(diag[D_STEPS])
     status = RUNNING
@@ -295,8 +360,8 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
         if step >= stop_step:
             break
         if STAGES > 1:
-            copy_real(U, START, nx, ny)
-        a_x, a_y = state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY)
+            copy_real(state, START, nx, ny)
+        a_x, a_y = state_fluxes_2d(state, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY)
         # cfl * dx / a_x exactly as the 1D loop writes it, so that a flow along x has its dt.
         dt = t_end - t
         if a_x > 0.0 or a_y > 0.0:
@@ -309,7 +374,7 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, boundary_mass = step_stages(
-                dt, dx, dy, halving > 0, nx, ny, U, z, kinds, values, g, dry_tol, depth_tol, P, FX, FY, NEW, START)
+                dt, dx, dy, halving > 0, nx, ny, state, z, kinds, values, g, dry_tol, depth_tol, P, FX, FY, spare, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:
@@ -329,14 +394,15 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
         residual = 0.0
         if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
             if PARALLEL:
-                residual = largest_change_rows(NEW, U, nx, ny)
+                residual = largest_change_rows(spare, state, nx, ny)
             else:
                 for m in range(3):
                     for i in range(1, nx + 1):
                         for j in range(1, ny + 1):
                             k = i * ny2 + j
-                            residual = max(residual, abs(NEW[m, k] - U[m, k]))
-        copy_real(NEW, U, nx, ny)
+                            residual = max(residual, abs(spare[m, k] - state[m, k]))
+        state, spare = spare, state
+        swapped = not swapped
         t += dt
         step += 1
         diag[D_CLAMPED] += clamped
@@ -346,6 +412,8 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
         diag[D_RESIDUAL] = residual / dt
         if steady_tol > 0.0 and residual / dt < steady_tol:
             status = FINISHED
+    if swapped:
+        copy_real(state, U, nx, ny)
     diag[D_STEPS] = step
     diag[D_TIME] = t
     diag[D_STATUS] = status
