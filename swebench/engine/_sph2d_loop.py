@@ -1,17 +1,23 @@
 # Template of the hybrid SPH-FV time loop on 2D particles (docs/numerics.md, "The hybrid
 # scheme in two dimensions"); see codegen.py. Built after _common.py and _rotated_flux.py.
-# Pairs (pl[p], pr[p]) have the unit normal (nx[p], ny[p]) from L to R. Each real particle's
-# neighbour entries k (CSR by nb_ptr) hold the pair nb_pair[k], the other particle nb_other[k],
-# the signed coefficient nb_w[k] = +c_left at L, -c_right at R (the weight of the pair's normal
-# fluxes in sums at the particle) and the vector weight (nb_wx[k], nb_wy[k]) = c_ij n_ij =
-# w_j grad W_ij, in the sums of the X-bar moments and the source, one per component.
+# Pairs (pl[p], pr[p]) keep their numbers in one row of PD (a pair's nine numbers side by side:
+# the particle pass reads them together): the pair values PD[p, :5] = (X f_h, X f_x, X f_y,
+# X_ij, H_ij) written by the pair pass, the unit normal (PD[p, 5], PD[p, 6]) from L to R and
+# the signed coefficients PD[p, 7] = +c_left (the pair's weight in sums at L) and
+# PD[p, 8] = -c_right (at R). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
+# by the other particle) are one index each, nb[k] = 2 p + side (side 0: the particle is the
+# pair's L, 1: its R): the weight w = PD[p, 7 + side], the vector weight w n_LR = c_ij n_ij =
+# w_j grad W_ij (in the sums of the X-bar moments and the source, one per component) and the
+# other particle (pr[p] or pl[p]) follow from it.
 # Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y, |.|): sum_j w_j grad W_ij, the
 # sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij, sum_j |w_j grad W_ij|.
 # The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
-# the speeds |u| + c and |v| + c, pair values M[p] = (X f_h, X f_x, X f_y, X_ij, H_ij) (a pair's five
-# numbers side by side: the particle pass gathers them by pair).
+# the speeds |u| + c and |v| + c.
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
-# (the X-bar components along D's +-45 degree directions instead of the axes).
+# (the X-bar components along D's +-45 degree directions instead of the axes), NB_WIDTH (the
+# entries of every real particle when it is the same for all, e.g. on a lattice, so that the
+# neighbour loop unrolls; 0 otherwise), PARALLEL (docs/architecture.md, "Threads": the pair
+# and particle passes in chunks of CHUNK on the threads).
 # Only the pair pass writes per pair and only the particle pass per particle (a gather over
 # the particle's own neighbour list): each loop's iterations are independent.
 
@@ -61,42 +67,62 @@ def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
         qy[i] = qy_i
 
 
-@njit(cache=True)
-def pair_pass_2d(pl, pr, nx, ny, P, M, g, dry_tol):
-    """The rotated flux G_p of every pair in its normal direction on the W states, and the
-    pair average on its normal mass flux; returns the largest speeds (a_x, a_y) of the
-    particles in pairs. Independent per pair."""
+@njit(cache=True, inline="always")
+def pair_range_2d(p0, p1, pl, pr, PD, P, g, dry_tol):
+    """pair_pass_2d on the pairs p0 <= p < p1; returns the largest speeds (a_x, a_y) of their particles."""
     H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
     a_x = 0.0
     a_y = 0.0
-    for p in range(pl.size):
+    for p in range(p0, p1):
         L = pl[p]
         R = pr[p]
-        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
+        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], PD[p, 5], PD[p, 6], g, dry_tol)
         x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
-        M[p, 0] = x_p * f_h
-        M[p, 1] = x_p * f_x
-        M[p, 2] = x_p * f_y
-        M[p, 3] = x_p
-        M[p, 4] = H_p
+        PD[p, 0] = x_p * f_h
+        PD[p, 1] = x_p * f_x
+        PD[p, 2] = x_p * f_y
+        PD[p, 3] = x_p
+        PD[p, 4] = H_p
         a_x = max(a_x, Cx[L], Cx[R])
         a_y = max(a_y, Cy[L], Cy[R])
     return a_x, a_y
 
 
+@njit(cache=True, parallel=PARALLEL)
+def pair_pass_2d(pl, pr, PD, P, g, dry_tol):
+    """The rotated flux G_p of every pair in its normal direction on the W states, and the
+    pair average on its normal mass flux; returns the largest speeds (a_x, a_y) of the
+    particles in pairs. Independent per pair: with PARALLEL the chunks of pairs go to the
+    threads, each chunk's largest speeds to its own slot (a maximum is exact: the result is
+    the serial pass's)."""
+    if PARALLEL:
+        n = chunks(pl.size)
+        partials = np.empty((n, 2))
+        for c in prange(n):
+            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, PD, P,
+                                                           g, dry_tol)
+        a_x = 0.0
+        a_y = 0.0
+        for c in range(n):
+            a_x = max(a_x, partials[c, 0])
+            a_y = max(a_y, partials[c, 1])
+        return a_x, a_y
+    return pair_range_2d(0, pl.size, pl, pr, PD, P, g, dry_tol)
+
+
 @njit(cache=True)
-def state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
-                    g, dry_tol, P, M):
+def state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+                    g, dry_tol, P):
     """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
     sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
     # The 1D primitives once per axis (H and X come out the same both times), as on cells.
     primitives(U[0], U[1], z, P[0], P[1], P[2], P[4], g, dry_tol)
     primitives(U[0], U[2], z, P[0], P[1], P[3], P[5], g, dry_tol)
-    a_x, a_y = pair_pass_2d(pl, pr, nx, ny, P, M, g, dry_tol)
+    a_x, a_y = pair_pass_2d(pl, pr, PD, P, g, dry_tol)
     inflow = 0.0
     for k in range(ghost_pair.size):
-        inflow += ghost_weight[k] * M[ghost_pair[k], 0]
+        inflow += ghost_weight[k] * PD[ghost_pair[k], 0]
     return a_x, a_y, inflow
 
 
@@ -111,9 +137,8 @@ def gradient_frame(d_x, d_y):
     return c - s, c + s, c + s, s - c
 
 
-@njit(cache=True)
-def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, P, M, NEW, START,
-                     g, dry_tol, depth_tol, beta):
+@njit(cache=True, inline="always")
+def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta):
     """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
     the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
@@ -121,8 +146,9 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
     (e1, e2), X-bar_e = xbar_average(N.e, D.e, s.e, scale, X~) and the momentum source
     source(a.e, b.e, s.e, dz.e, X-bar_e, ...) along e.
 
-    Returns (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_pass: the
-    X-bar range check counts a particle once if either component falls outside."""
+    Over the real particles lo <= i < hi (a gather: each writes only its own values). Returns
+    (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_range: the X-bar
+    range check counts a particle once if either component falls outside."""
     h, qx, qy = U[0], U[1], U[2]
     H, X = P[0], P[1]
     bad = -1
@@ -130,7 +156,7 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
     clamped = 0
     outside = 0
     excursion = 0.0
-    for i in range(n_real):
+    for i in range(lo, hi):
         x_t = X[i]
         mass = 0.0
         mom_x = 0.0
@@ -145,19 +171,25 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
         b_y = 0.0
         xlo = x_t
         xhi = x_t
-        k0 = nb_ptr[i]
-        k1 = nb_ptr[i + 1]
+        if NB_WIDTH > 0:
+            k0 = i * NB_WIDTH
+            k1 = k0 + NB_WIDTH
+        else:
+            k0 = nb_ptr[i]
+            k1 = nb_ptr[i + 1]
         for k in range(k0, k1):
-            p = nb_pair[k]
-            w = nb_w[k]
-            wx = nb_wx[k]
-            wy = nb_wy[k]
-            x_p = M[p, 3]
-            H_p = M[p, 4]
+            e = nb[k]
+            p = e >> 1
+            w = PD[p, 7 + (e & 1)]
+            # w n_LR: the product the vector weight was stored as (bit for bit).
+            wx = PD[p, 5] * w
+            wy = PD[p, 6] * w
+            x_p = PD[p, 3]
+            H_p = PD[p, 4]
             z_p = H_p * (1.0 - x_p)
-            mass += w * M[p, 0]
-            mom_x += w * M[p, 1]
-            mom_y += w * M[p, 2]
+            mass += w * PD[p, 0]
+            mom_x += w * PD[p, 1]
+            mom_y += w * PD[p, 2]
             xx = x_p * x_p
             dx_p = x_p - x_t
             xhz = x_p * H_p * z_p
@@ -191,7 +223,8 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
                 xlo = x_t
                 xhi = x_t
                 for k in range(k0, k1):
-                    x_j = X[nb_other[k]]
+                    e = nb[k]
+                    x_j = X[pl[e >> 1] if e & 1 else pr[e >> 1]]
                     xlo = min(xlo, x_j)
                     xhi = max(xhi, x_j)
                 gap = max(xlo - lo, hi - xhi)
@@ -215,10 +248,13 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
             qxn = START[1, i] + beta * (qxn - START[1, i])
             qyn = START[2, i] + beta * (qyn - START[2, i])
         if not (math.isfinite(hn) and math.isfinite(qxn) and math.isfinite(qyn)):
-            return i, True, clamped, outside, excursion
+            bad = i
+            not_finite = True
+            break
         if hn < 0.0:
             if hn < -depth_tol:
-                return i, False, clamped, outside, excursion
+                bad = i
+                break
             hn = 0.0
             clamped += 1
         if DRY and hn <= dry_tol:
@@ -231,6 +267,47 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_w
 
 
 @njit(cache=True)
+def particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+    """particle_range_2d on every real particle (on the threads with PARALLEL)."""
+    if PARALLEL:
+        return threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol,
+                                         depth_tol, beta)
+    return particle_range_2d(0, n_real, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta)
+
+
+@njit(cache=True, parallel=PARALLEL)
+def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+    """particle_range_2d on chunks of CHUNK particles on the threads; each chunk's outcome goes
+    to its own slot, read in particle order, so that the first bad particle, the counts
+    before it and the largest excursion are the serial pass's (as _sph_loop.threaded_particle_pass)."""
+    n = chunks(n_real)
+    chunk_bad = np.empty(n, dtype=np.int64)
+    chunk_not_finite = np.empty(n, dtype=np.bool_)
+    chunk_clamped = np.empty(n, dtype=np.int64)
+    chunk_outside = np.empty(n, dtype=np.int64)
+    chunk_excursion = np.empty(n)
+    for c in prange(n):
+        lo = c * CHUNK
+        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW,
+                                           START, g, dry_tol, depth_tol, beta)
+        chunk_bad[c] = b
+        chunk_not_finite[c] = f
+        chunk_clamped[c] = cl
+        chunk_outside[c] = o
+        chunk_excursion[c] = e
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    for c in range(n):
+        clamped += chunk_clamped[c]
+        outside += chunk_outside[c]
+        excursion = max(excursion, chunk_excursion[c])
+        if chunk_bad[c] >= 0:
+            return chunk_bad[c], chunk_not_finite[c], clamped, outside, excursion
+    return -1, False, clamped, outside, excursion
+
+
+@njit(cache=True)
 def copy_particles(source_stack, target_stack, n_real):
     """The real particles (the first n_real) of a stack of fields into another."""
     for m in range(source_stack.shape[0]):
@@ -239,9 +316,8 @@ def copy_particles(source_stack, target_stack, n_real):
 
 
 @njit(cache=True)
-def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values,
-                   ghost_pair, ghost_weight, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, g, dry_tol,
-                   depth_tol, P, M, NEW, START):
+def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values,
+                   ghost_pair, ghost_weight, nb_ptr, nb, S, g, dry_tol, depth_tol, P, NEW, START):
     """The STAGES stages of one step of length dt from U^n = U (a copy in START when
     STAGES > 1). The first stage's pair values are at hand (mass inflow rate ``inflow``)
     unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
@@ -254,10 +330,10 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, ghost, mirro
     not_finite = False
     for stage in range(STAGES):
         if stage > 0 or retry:
-            _, _, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
-                                           ghost_weight, g, dry_tol, P, M)
-        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy,
-                                                    S, P, M, NEW, START, g, dry_tol, depth_tol, BETA[stage])
+            _, _, inflow = state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                           ghost_weight, g, dry_tol, P)
+        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g,
+                                                    dry_tol, depth_tol, BETA[stage])
         clamped += c
         outside += o
         excursion = max(excursion, e)
@@ -274,9 +350,9 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, ghost, mirro
 
 
 @njit(cache=True)
-def sph2d_run(U, z, n_real, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
-              nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, g, cfl, t_end, max_steps, stop_step, dry_tol,
-              depth_tol, steady_tol, max_dt_halvings, P, M, NEW, START, diag):
+def sph2d_run(U, z, n_real, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+              nb_ptr, nb, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
+              max_dt_halvings, P, NEW, START, diag):
     """Steps of the 2D hybrid scheme with the compiled-in integrator until t_end (or failure,
     or steady state); resumable like _sph_loop.sph_run. The time step is
     dt = cfl / max(s_x a_x, s_y a_y) with s_k = max_i sum_j |w_j dW_ij/dx_k| and a_x, a_y
@@ -303,8 +379,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values,
             break
         if STAGES > 1:
             copy_particles(U, START, n_real)
-        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
-                                           ghost_weight, g, dry_tol, P, M)
+        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                           ghost_weight, g, dry_tol, P)
         rate = max(s_x * a_x, s_y * a_y)
         dt = cfl / rate if rate > 0.0 else t_end - t
         if t + dt > t_end:
@@ -317,9 +393,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values,
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
-                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values,
-                ghost_pair, ghost_weight, nb_ptr, nb_pair, nb_other, nb_w, nb_wx, nb_wy, S, g, dry_tol, depth_tol,
-                P, M, NEW, START)
+                dt, halving > 0, inflow, n_real, U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, nb_ptr, nb, S, g, dry_tol, depth_tol, P, NEW, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:

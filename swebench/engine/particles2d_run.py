@@ -23,7 +23,8 @@ from swebench.engine.cells2d import edge_codes
 from swebench.engine.particles import ParticleSet, apply_operator
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
                                       _flags, _halvings, _integrator_flags, _operator_name, _particle_quality,
-                                      _plugins, _stop, finished_result, run_cost)
+                                      _plugins, _stop, finished_result, loop_threads, run_cost,
+                                      thread_flags)
 
 TEMPLATES = ("_common.py", "_rotated_flux.py", "_sph2d_loop.py")
 #: The run key ``layout`` on 2D particles: the lattice, and whether ``jitter`` applies (in 1D
@@ -69,7 +70,8 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     U = np.zeros((3, ghosted.positions.shape[0]))
     U[0, :n], U[1, :n], U[2, :n] = h0, hu0, hv0
     z = np.concatenate((z0, z0[ghosted.mirror]))  # a ghost's topography is its particle's
-    nb = vector_neighbours(pairs, n)
+    nb_ptr, nb = neighbour_entries(pairs, n)
+    flags["NB_WIDTH"] = uniform_width(nb_ptr)
     S = fixed_sums(pairs, z, ghosted.positions.shape[0])
     ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n)
     _, values = edge_codes(scene)
@@ -77,25 +79,27 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     t1 = time.perf_counter()
 
     module = codegen.build(TEMPLATES, plugins, flags, compiled=config.compiled)
-    size, n_pairs = ghosted.positions.shape[0], pairs.left.size
-    P, M, NEW = np.zeros((6, size)), np.zeros((n_pairs, 5)), np.zeros((3, size))
+    size = ghosted.positions.shape[0]
+    P, NEW = np.zeros((6, size)), np.zeros((3, size))
     START = np.zeros((3, size if flags["STAGES"] > 1 else 0))
     diag = np.zeros(N_DIAG)
-    normal = pairs.geometry.normal
-    head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), ghosted.ghost,
+    index = index_dtype(size, 2 * pairs.left.size)
+    head = [U, z, n, pairs.left.astype(index), pairs.right.astype(index), pair_rows(pairs), ghosted.ghost,
             ghosted.mirror, ghosted.kind.astype(np.int64), ghosted.edge.astype(np.int64), values, ghost_pair,
-            ghost_weight, *nb, S, scene.g, config.cfl]
+            ghost_weight, nb_ptr.astype(index), nb.astype(index), S, scene.g, config.cfl]
     args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0,
-                   _halvings(config), P, M, NEW, START, diag]
-    _compile(module.sph2d_run, args, diag)
-    t2 = time.perf_counter()
-    cpu_loop = _drive(module.sph2d_run, args, len(head) + 2, diag, n_pairs + size, config.t_end, n)
+                   _halvings(config), P, NEW, START, diag]
+    n_pairs = pairs.left.size
+    with loop_threads(config):
+        _compile(module.sph2d_run, args, diag)
+        t2 = time.perf_counter()
+        cpu_loop = _drive(module.sph2d_run, args, len(head) + 2, diag, n_pairs + size, config.t_end, n)
     t3 = time.perf_counter()
 
     positions = particles.positions.copy()
     fields = Fields(positions[:, 0].copy(), U[0, :n].copy(), U[1, :n].copy(), z0.copy(), particles.volume.copy(),
                     hv=U[2, :n].copy(), positions=positions)
-    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, n_pairs / n, args, cpu_loop)
+    cost = run_cost(t0, t1, t2, t3, int(diag[0]), n, n_pairs / n, args, cpu_loop, threads=config.threads)
     result = _result(config, scene, fields, diag, cost, h0)
     result.diagnostics.update(defects)
     if flags["HX_VARIABLES"]:
@@ -111,6 +115,7 @@ def _plugins_2d(config, scene, registry) -> tuple[dict, dict]:
                "source": source_entry.obj}
     flags = _flags(scene, source_entry)
     flags.update(_integrator_flags(config, registry))
+    flags.update(thread_flags(config))
     return plugins, flags
 
 
@@ -125,24 +130,48 @@ def _lattice(config, scene, edges) -> ParticleSet:
     return particles2d.lattice(scene.domain, config.n, lattice, jitter, config.seed, particles2d.periodic_axes(edges))
 
 
-def vector_neighbours(pairs, n_real: int) -> tuple[np.ndarray, ...]:
-    """Each real particle's neighbour entries, ordered by the other particle (CSR):
-    (ptr, pair, other, w, w_x, w_y) with the signed coefficient w = c_left at the pair's L and
-    -c_right at its R (the weight of the pair's normal fluxes, given in the direction n_LR) and
-    the vector weight (w_x, w_y) = w n_LR = c_ij n_ij (= w_j grad W_ij for the SPH operator)."""
+def neighbour_entries(pairs, n_real: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each real particle's neighbour entries, ordered by the other particle (CSR): (ptr, entry)
+    with entry = 2 p + side, side 0 where the particle is pair p's L (weight c_left) and 1
+    where it is its R (weight -c_right). One index per entry: the weights, the normal and the
+    other particle are the pair's (pair_rows, pl, pr)."""
     index = np.arange(pairs.left.size)
     owner = np.concatenate((pairs.left, pairs.right))
     other = np.concatenate((pairs.right, pairs.left))
-    weight = np.concatenate((pairs.c_left, -pairs.c_right))
-    normal = np.concatenate((pairs.geometry.normal, pairs.geometry.normal))
+    entry = np.concatenate((2 * index, 2 * index + 1))
     keep = owner < n_real
     order = np.lexsort((other[keep], owner[keep]))
     counts = np.bincount(owner[keep], minlength=n_real)
     ptr = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
-    w = weight[keep][order]
-    vector = normal[keep][order] * w[:, None]
-    return (ptr, np.concatenate((index, index))[keep][order].astype(np.int64), other[keep][order].astype(np.int64),
-            w, vector[:, 0].copy(), vector[:, 1].copy())
+    return ptr, entry[keep][order].astype(np.int64)
+
+
+def pair_rows(pairs) -> np.ndarray:
+    """(n_pairs, 9): per pair the five pair values the loop writes (zero here), the unit normal
+    n_LR and the signed coefficients (+c_left, -c_right) of its sums at L and at R, side by
+    side (the particle pass reads a pair's numbers together)."""
+    rows = np.zeros((pairs.left.size, 9))
+    rows[:, 5:7] = pairs.geometry.normal
+    rows[:, 7] = pairs.c_left
+    rows[:, 8] = -pairs.c_right
+    return rows
+
+
+def uniform_width(ptr: np.ndarray) -> int:
+    """NB_WIDTH: the entries of every real particle when it is the same for all (a lattice with
+    ghosts that continue it), so that the compiled neighbour loop unrolls; 0 otherwise."""
+    counts = np.diff(ptr)
+    return int(counts[0]) if counts.size and np.all(counts == counts[0]) else 0
+
+
+#: The largest count that 32-bit indices number (pair entries are 2 p + side).
+INT32_LIMIT = 2**31 - 1
+
+
+def index_dtype(particles: int, entries: int):
+    """int32 for the loop's particle, pair and entry indices where every one fits (half the
+    memory of int64), int64 otherwise."""
+    return np.int32 if max(particles, entries) <= INT32_LIMIT else np.int64
 
 
 def fixed_sums(pairs, z: np.ndarray, size: int) -> np.ndarray:
