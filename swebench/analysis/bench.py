@@ -477,10 +477,10 @@ def cmd_bench(args) -> int:
 
 # -- threads (``swebench bench --threads N``) ------------------------------------------------
 
-#: The runs timed on 1 and on N threads: a 2D cell run of 320 x 320 = 102,400 cells, and 1D
-#: runs of 10^5 particles and cells (docs/architecture.md, "Threads").
-THREAD_RUNS = (("oblique-riemann-2d", "hydrostatic-upwind", 320), ("goutal-tf", "sph-wb", 100_000),
-               ("goutal-tf", "hydrostatic-upwind", 100_000))
+#: The runs timed on 1 and on N threads: 2D cell and particle runs of 320 x 320 = 102,400
+#: cells and particles, and 1D runs of 10^5 particles and cells (docs/architecture.md, "Threads").
+THREAD_RUNS = (("oblique-riemann-2d", "hydrostatic-upwind", 320), ("oblique-riemann-2d", "sph-wb", 320),
+               ("goutal-tf", "sph-wb", 100_000), ("goutal-tf", "hydrostatic-upwind", 100_000))
 
 
 def thread_speedups(registry, threads: int, budget: float = 2e7, repeat: int = 2, runs=THREAD_RUNS) -> list[dict]:
