@@ -78,7 +78,9 @@ def test_threaded_2d_particle_variants_equal_the_serial_loop_bit_for_bit(registr
 @two_threads
 @pytest.mark.slow
 def test_a_threaded_2d_particle_run_fails_at_the_serial_runs_particle(registry):
-    serial, threaded = serial_and_threaded(registry, scene="oblique-riemann-2d", n=70, cfl=2.5, steps=200)
+    """The island at cfl = 2 fails at step 49 at (0.78, 0.95), particle 54 x 70 + 66 in the
+    second of three chunks: the first bad particle is found in their order."""
+    serial, threaded = serial_and_threaded(registry, scene="lake-island-2d", n=70, cfl=2.0, steps=200)
     assert serial.status == "failed" and "negative depth at (x, y)" in serial.reason
     assert (serial.reason, serial.fail_x) == (threaded.reason, threaded.fail_x)
     assert serial.diagnostics == threaded.diagnostics

@@ -11,8 +11,9 @@
 # other particle (pr[p] or pl[p]) follow from it.
 # Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y, |.|): sum_j w_j grad W_ij, the
 # sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij, sum_j |w_j grad W_ij|.
-# The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
-# the speeds |u| + c and |v| + c.
+# The state U = (h, hu, hv); each particle's row of primitives P[i] = (H, X, W_x, W_y, C_x, C_y)
+# on W = (H, Hu, Hv) with the speeds |u| + c and |v| + c (a particle's six numbers side by
+# side: the pair pass reads them together at both ends).
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
 # (the X-bar components along D's +-45 degree directions instead of the axes), NB_WIDTH (the
 # entries of every real particle when it is the same for all, e.g. on a lattice, so that the
@@ -70,21 +71,22 @@ def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
 @njit(cache=True, inline="always")
 def pair_range_2d(p0, p1, pl, pr, PD, P, g, dry_tol):
     """pair_pass_2d on the pairs p0 <= p < p1; returns the largest speeds (a_x, a_y) of their particles."""
-    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
     a_x = 0.0
     a_y = 0.0
     for p in range(p0, p1):
         L = pl[p]
         R = pr[p]
-        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], PD[p, 5], PD[p, 6], g, dry_tol)
-        x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
+        H_l = P[L, 0]
+        H_r = P[R, 0]
+        f_h, f_x, f_y = rotated_flux(H_l, P[L, 2], P[L, 3], H_r, P[R, 2], P[R, 3], PD[p, 5], PD[p, 6], g, dry_tol)
+        x_p, H_p = pair_average(f_h, P[L, 1], H_l, P[R, 1], H_r)
         PD[p, 0] = x_p * f_h
         PD[p, 1] = x_p * f_x
         PD[p, 2] = x_p * f_y
         PD[p, 3] = x_p
         PD[p, 4] = H_p
-        a_x = max(a_x, Cx[L], Cx[R])
-        a_y = max(a_y, Cy[L], Cy[R])
+        a_x = max(a_x, P[L, 4], P[R, 4])
+        a_y = max(a_y, P[L, 5], P[R, 5])
     return a_x, a_y
 
 
@@ -110,15 +112,37 @@ def pair_pass_2d(pl, pr, PD, P, g, dry_tol):
     return pair_range_2d(0, pl.size, pl, pr, PD, P, g, dry_tol)
 
 
+@njit(cache=True, parallel=PARALLEL)
+def primitives_2d(U, z, P, g, dry_tol):
+    """Each particle's row P[i] = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's
+    arithmetic on both axes in one pass (H, X and c = sqrt(g H) once)."""
+    h, qx, qy = U[0], U[1], U[2]
+    for i in prange(h.size):
+        hi = h[i]
+        u = qx[i] / hi if hi > dry_tol else 0.0
+        v = qy[i] / hi if hi > dry_tol else 0.0
+        if HX_VARIABLES:
+            Hi = hi + z[i]
+            Xi = hi / Hi if Hi > 0.0 else 1.0
+        else:
+            Hi = hi
+            Xi = 1.0
+        c = math.sqrt(g * Hi)
+        P[i, 0] = Hi
+        P[i, 1] = Xi
+        P[i, 2] = Hi * u
+        P[i, 3] = Hi * v
+        P[i, 4] = abs(u) + c
+        P[i, 5] = abs(v) + c
+
+
 @njit(cache=True)
 def state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
                     g, dry_tol, P):
     """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
     sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
-    # The 1D primitives once per axis (H and X come out the same both times), as on cells.
-    primitives(U[0], U[1], z, P[0], P[1], P[2], P[4], g, dry_tol)
-    primitives(U[0], U[2], z, P[0], P[1], P[3], P[5], g, dry_tol)
+    primitives_2d(U, z, P, g, dry_tol)
     a_x, a_y = pair_pass_2d(pl, pr, PD, P, g, dry_tol)
     inflow = 0.0
     for k in range(ghost_pair.size):
@@ -150,14 +174,13 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
     (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_range: the X-bar
     range check counts a particle once if either component falls outside."""
     h, qx, qy = U[0], U[1], U[2]
-    H, X = P[0], P[1]
     bad = -1
     not_finite = False
     clamped = 0
     outside = 0
     excursion = 0.0
     for i in range(lo, hi):
-        x_t = X[i]
+        x_t = P[i, 1]
         mass = 0.0
         mom_x = 0.0
         mom_y = 0.0
@@ -224,7 +247,7 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
                 xhi = x_t
                 for k in range(k0, k1):
                     e = nb[k]
-                    x_j = X[pl[e >> 1] if e & 1 else pr[e >> 1]]
+                    x_j = P[pl[e >> 1] if e & 1 else pr[e >> 1], 1]
                     xlo = min(xlo, x_j)
                     xhi = max(xhi, x_j)
                 gap = max(xlo - lo, hi - xhi)
@@ -235,9 +258,9 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
             xbar_1 = x_t
             xbar_2 = x_t
         src_1 = source(a_x * e1x + a_y * e1y, b_x * e1x + b_y * e1y, s1, S[4, i] * e1x + S[5, i] * e1y, xbar_1,
-                       H[i], x_t, h[i], g)
+                       P[i, 0], x_t, h[i], g)
         src_2 = source(a_x * e2x + a_y * e2y, b_x * e2x + b_y * e2y, s2, S[4, i] * e2x + S[5, i] * e2y, xbar_2,
-                       H[i], x_t, h[i], g)
+                       P[i, 0], x_t, h[i], g)
         s_x = src_1 * e1x + src_2 * e2x
         s_y = src_1 * e1y + src_2 * e2y
         hn = h[i] - 2.0 * dt * mass

@@ -80,7 +80,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
 
     module = codegen.build(TEMPLATES, plugins, flags, compiled=config.compiled)
     size = ghosted.positions.shape[0]
-    P, NEW = np.zeros((6, size)), np.zeros((3, size))
+    P, NEW = np.zeros((size, 6)), np.zeros((3, size))
     START = np.zeros((3, size if flags["STAGES"] > 1 else 0))
     diag = np.zeros(N_DIAG)
     index = index_dtype(size, 2 * pairs.left.size)
