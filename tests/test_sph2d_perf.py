@@ -102,8 +102,8 @@ def test_the_thread_benchmark_has_a_2d_particle_row_of_100000_particles(registry
 # -- memory ------------------------------------------------------------------------------------
 
 def test_a_2d_particle_run_that_does_not_fit_is_refused_before_its_set_up(registry, monkeypatch):
-    """10^6 particles at h = 1.5 dx need about 2 x 1.1 GB: refused with 1000 MB available, in one
-    message, before the lattice is laid out."""
+    """10^6 particles at h = 1.5 dx need about 2 x 1260 MiB: refused with 1000 MB available, in
+    one message, before the lattice is laid out."""
     def no_set_up(*args, **kwargs):
         raise AssertionError("the particles were set up")
 
@@ -115,13 +115,14 @@ def test_a_2d_particle_run_that_does_not_fit_is_refused_before_its_set_up(regist
         run(config, registry)
 
 
-def test_a_million_2d_particles_need_about_1_1_gb_at_h_1_5_dx_and_under_600_mib_at_h_dx():
-    """The loop's arrays from the lattice counts: 80 bytes per pair and 4 per neighbour entry
-    (int32 indices) instead of 152 per pair, 1.9 GB before at h = 1.5 dx."""
+def test_a_million_2d_particles_need_under_1_3_gib_at_h_1_5_dx_and_under_550_mib_at_h_dx():
+    """The loop's arrays from the lattice counts: 72 bytes per pair and 12 per neighbour entry
+    (its weight and a 32-bit index) instead of 72 + 2 x 40 = 152 per pair: 1897 MiB before at
+    h = 1.5 dx, 735 MiB at h = dx."""
     def mib(h_ratio):
         return memory.loop_bytes("particles", 1000, 2.0, h_ratio, extent=(1.0, 1.0)) / 2**20
 
-    assert 1100 < mib(1.5) < 1200 and 450 < mib(1.0) < 500
+    assert 1200 < mib(1.5) < 1300 and 500 < mib(1.0) < 550
 
 
 @pytest.mark.slow

@@ -1,19 +1,18 @@
 # Template of the hybrid SPH-FV time loop on 2D particles (docs/numerics.md, "The hybrid
 # scheme in two dimensions"); see codegen.py. Built after _common.py and _rotated_flux.py.
-# Pairs (pl[p], pr[p]) keep their numbers in one row of PD (a pair's nine numbers side by side:
-# the particle pass reads them together): the pair values PD[p, :5] = (X f_h, X f_x, X f_y,
-# X_ij, H_ij) written by the pair pass, the unit normal (PD[p, 5], PD[p, 6]) from L to R and
-# the signed coefficients PD[p, 7] = +c_left (the pair's weight in sums at L) and
-# PD[p, 8] = -c_right (at R). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
-# by the other particle) are one index each, nb[k] = 2 p + side (side 0: the particle is the
-# pair's L, 1: its R): the weight w = PD[p, 7 + side], the vector weight w n_LR = c_ij n_ij =
-# w_j grad W_ij (in the sums of the X-bar moments and the source, one per component) and the
-# other particle (pr[p] or pl[p]) follow from it.
+# Pairs (pl[p], pr[p]) have the unit normal (nx[p], ny[p]) from L to R and the pair values
+# M[p] = (X f_h, X f_x, X f_y, X_ij, H_ij) (a pair's five numbers side by side: the particle
+# pass gathers them by pair). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
+# by the other particle) are an index nb[k] = 2 p + side (side 0: the particle is the pair's
+# L, 1: its R; 32-bit where it fits) and the signed coefficient nb_w[k] = +c_left at L,
+# -c_right at R (the weight of the pair's normal fluxes in sums at the particle); the vector
+# weight w n_LR = c_ij n_ij = w_j grad W_ij (in the sums of the X-bar moments and the source,
+# one per component) and the other particle (pr[p] or pl[p]) follow from them.
 # Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y, |.|): sum_j w_j grad W_ij, the
 # sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij, sum_j |w_j grad W_ij|.
-# The state U = (h, hu, hv); each particle's row of primitives P[i] = (H, X, W_x, W_y, C_x, C_y)
-# on W = (H, Hu, Hv) with the speeds |u| + c and |v| + c (a particle's six numbers side by
-# side: the pair pass reads them together at both ends).
+# The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
+# the speeds |u| + c and |v| + c. (A particle's six numbers side by side, P of shape (n, 6),
+# made the pair pass over twice as slow, measured: P stays by rows of one variable.)
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
 # (the X-bar components along D's +-45 degree directions instead of the axes), NB_WIDTH (the
 # entries of every real particle when it is the same for all, e.g. on a lattice, so that the
@@ -69,29 +68,28 @@ def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def pair_range_2d(p0, p1, pl, pr, PD, P, g, dry_tol):
+def pair_range_2d(p0, p1, pl, pr, nx, ny, M, P, g, dry_tol):
     """pair_pass_2d on the pairs p0 <= p < p1; returns the largest speeds (a_x, a_y) of their particles."""
+    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
     a_x = 0.0
     a_y = 0.0
     for p in range(p0, p1):
         L = pl[p]
         R = pr[p]
-        H_l = P[L, 0]
-        H_r = P[R, 0]
-        f_h, f_x, f_y = rotated_flux(H_l, P[L, 2], P[L, 3], H_r, P[R, 2], P[R, 3], PD[p, 5], PD[p, 6], g, dry_tol)
-        x_p, H_p = pair_average(f_h, P[L, 1], H_l, P[R, 1], H_r)
-        PD[p, 0] = x_p * f_h
-        PD[p, 1] = x_p * f_x
-        PD[p, 2] = x_p * f_y
-        PD[p, 3] = x_p
-        PD[p, 4] = H_p
-        a_x = max(a_x, P[L, 4], P[R, 4])
-        a_y = max(a_y, P[L, 5], P[R, 5])
+        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
+        x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
+        M[p, 0] = x_p * f_h
+        M[p, 1] = x_p * f_x
+        M[p, 2] = x_p * f_y
+        M[p, 3] = x_p
+        M[p, 4] = H_p
+        a_x = max(a_x, Cx[L], Cx[R])
+        a_y = max(a_y, Cy[L], Cy[R])
     return a_x, a_y
 
 
 @njit(cache=True, parallel=PARALLEL)
-def pair_pass_2d(pl, pr, PD, P, g, dry_tol):
+def pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol):
     """The rotated flux G_p of every pair in its normal direction on the W states, and the
     pair average on its normal mass flux; returns the largest speeds (a_x, a_y) of the
     particles in pairs. Independent per pair: with PARALLEL the chunks of pairs go to the
@@ -101,7 +99,7 @@ def pair_pass_2d(pl, pr, PD, P, g, dry_tol):
         n = chunks(pl.size)
         partials = np.empty((n, 2))
         for c in prange(n):
-            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, PD, P,
+            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, nx, ny, M, P,
                                                            g, dry_tol)
         a_x = 0.0
         a_y = 0.0
@@ -109,14 +107,15 @@ def pair_pass_2d(pl, pr, PD, P, g, dry_tol):
             a_x = max(a_x, partials[c, 0])
             a_y = max(a_y, partials[c, 1])
         return a_x, a_y
-    return pair_range_2d(0, pl.size, pl, pr, PD, P, g, dry_tol)
+    return pair_range_2d(0, pl.size, pl, pr, nx, ny, M, P, g, dry_tol)
 
 
 @njit(cache=True, parallel=PARALLEL)
 def primitives_2d(U, z, P, g, dry_tol):
-    """Each particle's row P[i] = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's
-    arithmetic on both axes in one pass (H, X and c = sqrt(g H) once)."""
+    """P = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's arithmetic on both axes in
+    one pass (H, X and c = sqrt(g H) once)."""
     h, qx, qy = U[0], U[1], U[2]
+    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
     for i in prange(h.size):
         hi = h[i]
         u = qx[i] / hi if hi > dry_tol else 0.0
@@ -128,25 +127,25 @@ def primitives_2d(U, z, P, g, dry_tol):
             Hi = hi
             Xi = 1.0
         c = math.sqrt(g * Hi)
-        P[i, 0] = Hi
-        P[i, 1] = Xi
-        P[i, 2] = Hi * u
-        P[i, 3] = Hi * v
-        P[i, 4] = abs(u) + c
-        P[i, 5] = abs(v) + c
+        H[i] = Hi
+        X[i] = Xi
+        Wx[i] = Hi * u
+        Wy[i] = Hi * v
+        Cx[i] = abs(u) + c
+        Cy[i] = abs(v) + c
 
 
 @njit(cache=True)
-def state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+def state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
                     g, dry_tol, P):
     """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
     sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
     primitives_2d(U, z, P, g, dry_tol)
-    a_x, a_y = pair_pass_2d(pl, pr, PD, P, g, dry_tol)
+    a_x, a_y = pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol)
     inflow = 0.0
     for k in range(ghost_pair.size):
-        inflow += ghost_weight[k] * PD[ghost_pair[k], 0]
+        inflow += ghost_weight[k] * M[ghost_pair[k], 0]
     return a_x, a_y, inflow
 
 
@@ -162,7 +161,7 @@ def gradient_frame(d_x, d_y):
 
 
 @njit(cache=True, inline="always")
-def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol, beta):
     """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
     the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
@@ -174,13 +173,14 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
     (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_range: the X-bar
     range check counts a particle once if either component falls outside."""
     h, qx, qy = U[0], U[1], U[2]
+    H, X = P[0], P[1]
     bad = -1
     not_finite = False
     clamped = 0
     outside = 0
     excursion = 0.0
     for i in range(lo, hi):
-        x_t = P[i, 1]
+        x_t = X[i]
         mass = 0.0
         mom_x = 0.0
         mom_y = 0.0
@@ -201,18 +201,17 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
             k0 = nb_ptr[i]
             k1 = nb_ptr[i + 1]
         for k in range(k0, k1):
-            e = nb[k]
-            p = e >> 1
-            w = PD[p, 7 + (e & 1)]
+            p = nb[k] >> 1
+            w = nb_w[k]
             # w n_LR: the product the vector weight was stored as (bit for bit).
-            wx = PD[p, 5] * w
-            wy = PD[p, 6] * w
-            x_p = PD[p, 3]
-            H_p = PD[p, 4]
+            wx = nx[p] * w
+            wy = ny[p] * w
+            x_p = M[p, 3]
+            H_p = M[p, 4]
             z_p = H_p * (1.0 - x_p)
-            mass += w * PD[p, 0]
-            mom_x += w * PD[p, 1]
-            mom_y += w * PD[p, 2]
+            mass += w * M[p, 0]
+            mom_x += w * M[p, 1]
+            mom_y += w * M[p, 2]
             xx = x_p * x_p
             dx_p = x_p - x_t
             xhz = x_p * H_p * z_p
@@ -247,7 +246,7 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
                 xhi = x_t
                 for k in range(k0, k1):
                     e = nb[k]
-                    x_j = P[pl[e >> 1] if e & 1 else pr[e >> 1], 1]
+                    x_j = X[pl[e >> 1] if e & 1 else pr[e >> 1]]
                     xlo = min(xlo, x_j)
                     xhi = max(xhi, x_j)
                 gap = max(xlo - lo, hi - xhi)
@@ -258,9 +257,9 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
             xbar_1 = x_t
             xbar_2 = x_t
         src_1 = source(a_x * e1x + a_y * e1y, b_x * e1x + b_y * e1y, s1, S[4, i] * e1x + S[5, i] * e1y, xbar_1,
-                       P[i, 0], x_t, h[i], g)
+                       H[i], x_t, h[i], g)
         src_2 = source(a_x * e2x + a_y * e2y, b_x * e2x + b_y * e2y, s2, S[4, i] * e2x + S[5, i] * e2y, xbar_2,
-                       P[i, 0], x_t, h[i], g)
+                       H[i], x_t, h[i], g)
         s_x = src_1 * e1x + src_2 * e2x
         s_y = src_1 * e1y + src_2 * e2y
         hn = h[i] - 2.0 * dt * mass
@@ -290,16 +289,18 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g
 
 
 @njit(cache=True)
-def particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+def particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol, beta):
     """particle_range_2d on every real particle (on the threads with PARALLEL)."""
     if PARALLEL:
-        return threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol,
-                                         depth_tol, beta)
-    return particle_range_2d(0, n_real, dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta)
+        return threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g,
+                                         dry_tol, depth_tol, beta)
+    return particle_range_2d(0, n_real, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol,
+                             depth_tol, beta)
 
 
 @njit(cache=True, parallel=PARALLEL)
-def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
+                              beta):
     """particle_range_2d on chunks of CHUNK particles on the threads; each chunk's outcome goes
     to its own slot, read in particle order, so that the first bad particle, the counts
     before it and the largest excursion are the serial pass's (as _sph_loop.threaded_particle_pass)."""
@@ -311,8 +312,8 @@ def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, 
     chunk_excursion = np.empty(n)
     for c in prange(n):
         lo = c * CHUNK
-        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, pl, pr, PD, S, P, NEW,
-                                           START, g, dry_tol, depth_tol, beta)
+        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P,
+                                           NEW, START, g, dry_tol, depth_tol, beta)
         chunk_bad[c] = b
         chunk_not_finite[c] = f
         chunk_clamped[c] = cl
@@ -339,8 +340,8 @@ def copy_particles(source_stack, target_stack, n_real):
 
 
 @njit(cache=True)
-def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values,
-                   ghost_pair, ghost_weight, nb_ptr, nb, S, g, dry_tol, depth_tol, P, NEW, START):
+def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
+                   ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW, START):
     """The STAGES stages of one step of length dt from U^n = U (a copy in START when
     STAGES > 1). The first stage's pair values are at hand (mass inflow rate ``inflow``)
     unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
@@ -353,10 +354,10 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, PD, ghost, mirror, g
     not_finite = False
     for stage in range(STAGES):
         if stage > 0 or retry:
-            _, _, inflow = state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair,
+            _, _, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
                                            ghost_weight, g, dry_tol, P)
-        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, pl, pr, PD, S, P, NEW, START, g,
-                                                    dry_tol, depth_tol, BETA[stage])
+        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START,
+                                                    g, dry_tol, depth_tol, BETA[stage])
         clamped += c
         outside += o
         excursion = max(excursion, e)
@@ -373,8 +374,8 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, PD, ghost, mirror, g
 
 
 @njit(cache=True)
-def sph2d_run(U, z, n_real, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
-              nb_ptr, nb, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
+def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+              nb_ptr, nb, nb_w, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
               max_dt_halvings, P, NEW, START, diag):
     """Steps of the 2D hybrid scheme with the compiled-in integrator until t_end (or failure,
     or steady state); resumable like _sph_loop.sph_run. The time step is
@@ -402,7 +403,7 @@ def sph2d_run(U, z, n_real, pl, pr, PD, ghost, mirror, gkind, gedge, values, gho
             break
         if STAGES > 1:
             copy_particles(U, START, n_real)
-        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values, ghost_pair,
+        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
                                            ghost_weight, g, dry_tol, P)
         rate = max(s_x * a_x, s_y * a_y)
         dt = cfl / rate if rate > 0.0 else t_end - t
@@ -416,8 +417,8 @@ def sph2d_run(U, z, n_real, pl, pr, PD, ghost, mirror, gkind, gedge, values, gho
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
-                dt, halving > 0, inflow, n_real, U, z, pl, pr, PD, ghost, mirror, gkind, gedge, values,
-                ghost_pair, ghost_weight, nb_ptr, nb, S, g, dry_tol, depth_tol, P, NEW, START)
+                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:

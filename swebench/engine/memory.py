@@ -40,15 +40,13 @@ WORDS_MUSCL_PARTICLE, WORDS_MUSCL_GHOST, WORDS_MUSCL_PAIR, WORDS_MUSCL_CELL = 4,
 WORDS_PER_CELL_2D = 23
 #: 2D particles, the arrays of the 2D particle loop: per particle (real or ghost) U (3), z,
 #: the fixed sums S (7), the primitives P (6) and NEW (3); per ghost its index, mirror, edge
-#: kinds (2) and edges (2); per pair its row of nine numbers (the five pair values, the
-#: normal, the two signed coefficients) and its left and right particles; per neighbour entry
-#: of a real particle one index (2 p + side); per real particle its neighbour pointer; per
-#: pair of a real particle and a ghost its index and mass-rate weight. Indices of particles,
-#: pairs and entries are 32-bit (``particles2d_run.index_dtype``; 64-bit past 2^31 entries,
-#: far beyond any memory this estimate lets through).
-WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D = 20, 6, 9
+#: kinds (2) and edges (2); per pair left, right, the normal (2) and the pair values M (5);
+#: per neighbour entry of a real particle its weight and one index (2 p + side); per real
+#: particle its neighbour pointer; per pair of a real particle and a ghost its index and
+#: mass-rate weight. Entry indices and pointers are 32-bit (``particles2d_run.index_dtype``;
+#: 64-bit past 2^31 entries, far beyond any memory this estimate lets through).
+WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D, WORDS_PER_ENTRY_2D = 20, 6, 9, 1
 INDEX_2D = 4  # bytes of a 32-bit index
-INDICES_PER_PAIR_2D, INDICES_PER_ENTRY_2D = 2, 1
 WORDS_PER_GHOST_PAIR_2D = 2
 PEAK_FACTOR = 2.0  # a run's peak memory over its loop's arrays (measured 1.65-1.77, see above)
 #: Pairs closer than the radius to 1e-9 relative are left out (particles2d.neighbour_pairs).
@@ -192,8 +190,8 @@ def particle_bytes_2d(counts: ParticleCounts2D, stages: int = 1) -> int:
     particles = counts.real + counts.ghosts
     words = ((WORDS_PER_PARTICLE_2D + (WORDS_STAGE_2D if stages > 1 else 0)) * particles
              + WORDS_PER_GHOST_2D * counts.ghosts + WORDS_PER_PAIR_2D * counts.pairs
-             + WORDS_PER_GHOST_PAIR_2D * counts.ghost_pairs)
-    indices = (counts.real + 1) + INDICES_PER_PAIR_2D * counts.pairs + INDICES_PER_ENTRY_2D * counts.entries
+             + WORDS_PER_ENTRY_2D * counts.entries + WORDS_PER_GHOST_PAIR_2D * counts.ghost_pairs)
+    indices = (counts.real + 1) + counts.entries  # the neighbour pointers and entries
     return int(WORD * words + INDEX_2D * indices)
 
 

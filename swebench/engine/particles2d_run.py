@@ -70,7 +70,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     U = np.zeros((3, ghosted.positions.shape[0]))
     U[0, :n], U[1, :n], U[2, :n] = h0, hu0, hv0
     z = np.concatenate((z0, z0[ghosted.mirror]))  # a ghost's topography is its particle's
-    nb_ptr, nb = neighbour_entries(pairs, n)
+    nb_ptr, nb, nb_w = neighbour_entries(pairs, n)
     flags["NB_WIDTH"] = uniform_width(nb_ptr)
     S = fixed_sums(pairs, z, ghosted.positions.shape[0])
     ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n)
@@ -80,13 +80,15 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
 
     module = codegen.build(TEMPLATES, plugins, flags, compiled=config.compiled)
     size = ghosted.positions.shape[0]
-    P, NEW = np.zeros((size, 6)), np.zeros((3, size))
+    P, NEW = np.zeros((6, size)), np.zeros((3, size))
     START = np.zeros((3, size if flags["STAGES"] > 1 else 0))
     diag = np.zeros(N_DIAG)
     index = index_dtype(size, 2 * pairs.left.size)
-    head = [U, z, n, pairs.left.astype(index), pairs.right.astype(index), pair_rows(pairs), ghosted.ghost,
+    normal = pairs.geometry.normal
+    head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), np.zeros((pairs.left.size, 5)),
+            ghosted.ghost,
             ghosted.mirror, ghosted.kind.astype(np.int64), ghosted.edge.astype(np.int64), values, ghost_pair,
-            ghost_weight, nb_ptr.astype(index), nb.astype(index), S, scene.g, config.cfl]
+            ghost_weight, nb_ptr.astype(index), nb.astype(index), nb_w, S, scene.g, config.cfl]
     args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0,
                    _halvings(config), P, NEW, START, diag]
     n_pairs = pairs.left.size
@@ -130,31 +132,22 @@ def _lattice(config, scene, edges) -> ParticleSet:
     return particles2d.lattice(scene.domain, config.n, lattice, jitter, config.seed, particles2d.periodic_axes(edges))
 
 
-def neighbour_entries(pairs, n_real: int) -> tuple[np.ndarray, np.ndarray]:
-    """Each real particle's neighbour entries, ordered by the other particle (CSR): (ptr, entry)
-    with entry = 2 p + side, side 0 where the particle is pair p's L (weight c_left) and 1
-    where it is its R (weight -c_right). One index per entry: the weights, the normal and the
-    other particle are the pair's (pair_rows, pl, pr)."""
+def neighbour_entries(pairs, n_real: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each real particle's neighbour entries, ordered by the other particle (CSR): (ptr, entry,
+    w) with entry = 2 p + side, side 0 where the particle is pair p's L and 1 where it is its
+    R, and the signed coefficient w = c_left at L, -c_right at R (the weight of the pair's
+    normal fluxes, given in the direction n_LR). The normal and the other particle are the
+    pair's (pair_rows, pl, pr)."""
     index = np.arange(pairs.left.size)
     owner = np.concatenate((pairs.left, pairs.right))
     other = np.concatenate((pairs.right, pairs.left))
     entry = np.concatenate((2 * index, 2 * index + 1))
+    weight = np.concatenate((pairs.c_left, -pairs.c_right))
     keep = owner < n_real
     order = np.lexsort((other[keep], owner[keep]))
     counts = np.bincount(owner[keep], minlength=n_real)
     ptr = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
-    return ptr, entry[keep][order].astype(np.int64)
-
-
-def pair_rows(pairs) -> np.ndarray:
-    """(n_pairs, 9): per pair the five pair values the loop writes (zero here), the unit normal
-    n_LR and the signed coefficients (+c_left, -c_right) of its sums at L and at R, side by
-    side (the particle pass reads a pair's numbers together)."""
-    rows = np.zeros((pairs.left.size, 9))
-    rows[:, 5:7] = pairs.geometry.normal
-    rows[:, 7] = pairs.c_left
-    rows[:, 8] = -pairs.c_right
-    return rows
+    return ptr, entry[keep][order].astype(np.int64), weight[keep][order]
 
 
 def uniform_width(ptr: np.ndarray) -> int:
