@@ -111,11 +111,10 @@ def pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol):
 
 
 @njit(cache=True, parallel=PARALLEL)
-def primitives_2d(U, z, P, g, dry_tol):
+def primitives_2d(h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, g, dry_tol):
     """P = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's arithmetic on both axes in
-    one pass (H, X and c = sqrt(g H) once)."""
-    h, qx, qy = U[0], U[1], U[2]
-    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
+    one pass (H, X and c = sqrt(g H) once). The rows come as arguments: views of U and P taken
+    inside a parallel function left P unwritten on the threads (Numba 0.68 parfors, seen)."""
     for i in prange(h.size):
         hi = h[i]
         u = qx[i] / hi if hi > dry_tol else 0.0
@@ -141,7 +140,7 @@ def state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values
     """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
     sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
-    primitives_2d(U, z, P, g, dry_tol)
+    primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], g, dry_tol)
     a_x, a_y = pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol)
     inflow = 0.0
     for k in range(ghost_pair.size):
