@@ -134,6 +134,6 @@ def test_the_2d_particle_estimate_is_within_5_percent_of_the_loops_arguments_at_
     assert estimate_loop_bytes(config, registry) / 2**20 == pytest.approx(result.cost["memory_mb"], rel=0.05)
 
 
-def test_pair_and_entry_indices_are_32_bit_where_they_fit():
-    assert p2run.index_dtype(10**6, 2 * 12 * 10**6) == np.int32
-    assert p2run.index_dtype(10**6, 2**31) == np.int64
+def test_neighbour_entries_are_32_bit_where_they_fit():
+    assert p2run.index_dtype(2 * 12 * 10**6) == np.int32
+    assert p2run.index_dtype(2**31) == np.int64

@@ -11,8 +11,9 @@
 # Per-particle fixed sums: S = (s_x, s_y, |.|_x, |.|_y, dz_x, dz_y, |.|): sum_j w_j grad W_ij, the
 # sums of its components' absolute values, sum_j w_j (Z_j - Z_i) grad W_ij, sum_j |w_j grad W_ij|.
 # The state U = (h, hu, hv), primitives P = (H, X, W_x, W_y, C_x, C_y) on W = (H, Hu, Hv) with
-# the speeds |u| + c and |v| + c. (A particle's six numbers side by side, P of shape (n, 6),
-# made the pair pass over twice as slow, measured: P stays by rows of one variable.)
+# the speeds |u| + c and |v| + c. (Rows of a particle's six numbers, P of shape (n, 6), and
+# rows holding a pair's values with its normal measured slower in the pair pass: docs/numerics.md,
+# section 19.)
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
 # (the X-bar components along D's +-45 degree directions instead of the axes), NB_WIDTH (the
 # entries of every real particle when it is the same for all, e.g. on a lattice, so that the
@@ -99,8 +100,8 @@ def pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol):
         n = chunks(pl.size)
         partials = np.empty((n, 2))
         for c in prange(n):
-            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, nx, ny, M, P,
-                                                           g, dry_tol)
+            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, nx, ny,
+                                                           M, P, g, dry_tol)
         a_x = 0.0
         a_y = 0.0
         for c in range(n):
@@ -160,7 +161,8 @@ def gradient_frame(d_x, d_y):
 
 
 @njit(cache=True, inline="always")
-def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
+                      beta):
     """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
     the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
@@ -288,7 +290,8 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, 
 
 
 @njit(cache=True)
-def particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol, beta):
+def particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
+                     beta):
     """particle_range_2d on every real particle (on the threads with PARALLEL)."""
     if PARALLEL:
         return threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g,
@@ -298,8 +301,8 @@ def particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, N
 
 
 @njit(cache=True, parallel=PARALLEL)
-def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
-                              beta):
+def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol,
+                              depth_tol, beta):
     """particle_range_2d on chunks of CHUNK particles on the threads; each chunk's outcome goes
     to its own slot, read in particle order, so that the first bad particle, the counts
     before it and the largest excursion are the serial pass's (as _sph_loop.threaded_particle_pass)."""
@@ -311,8 +314,8 @@ def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M
     chunk_excursion = np.empty(n)
     for c in prange(n):
         lo = c * CHUNK
-        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P,
-                                           NEW, START, g, dry_tol, depth_tol, beta)
+        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M,
+                                           S, P, NEW, START, g, dry_tol, depth_tol, beta)
         chunk_bad[c] = b
         chunk_not_finite[c] = f
         chunk_clamped[c] = cl
@@ -355,8 +358,8 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mi
         if stage > 0 or retry:
             _, _, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
                                            ghost_weight, g, dry_tol, P)
-        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START,
-                                                    g, dry_tol, depth_tol, BETA[stage])
+        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW,
+                                                    START, g, dry_tol, depth_tol, BETA[stage])
         clamped += c
         outside += o
         excursion = max(excursion, e)

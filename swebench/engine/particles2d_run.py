@@ -83,7 +83,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     P, NEW = np.zeros((6, size)), np.zeros((3, size))
     START = np.zeros((3, size if flags["STAGES"] > 1 else 0))
     diag = np.zeros(N_DIAG)
-    index = index_dtype(size, 2 * pairs.left.size)
+    index = index_dtype(2 * pairs.left.size + 1)
     normal = pairs.geometry.normal
     head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), np.zeros((pairs.left.size, 5)),
             ghosted.ghost,
@@ -157,14 +157,15 @@ def uniform_width(ptr: np.ndarray) -> int:
     return int(counts[0]) if counts.size and np.all(counts == counts[0]) else 0
 
 
-#: The largest count that 32-bit indices number (pair entries are 2 p + side).
+#: The largest count that 32-bit indices number (entries are 2 p + side).
 INT32_LIMIT = 2**31 - 1
 
 
-def index_dtype(particles: int, entries: int):
-    """int32 for the loop's particle, pair and entry indices where every one fits (half the
-    memory of int64), int64 otherwise."""
-    return np.int32 if max(particles, entries) <= INT32_LIMIT else np.int64
+def index_dtype(entries: int):
+    """int32 for the neighbour pointers and entries where every one fits (half the memory of
+    int64), int64 otherwise. (The pair ends stay int64: 32-bit ones made the pair pass
+    slower, measured: docs/numerics.md, section 19.)"""
+    return np.int32 if entries <= INT32_LIMIT else np.int64
 
 
 def fixed_sums(pairs, z: np.ndarray, size: int) -> np.ndarray:
