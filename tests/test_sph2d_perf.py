@@ -49,6 +49,7 @@ def test_one_thread_compiles_the_serial_2d_particle_loop_and_more_the_parallel_o
     assert not threaded.sph2d_run.targetoptions.get("parallel")  # the driver loop stays serial
 
 
+@pytest.mark.slow  # compiling the parallel 2D loop costs ~15 s cold; tests/test_threads.py keeps a threaded 1D check by default
 @two_threads
 def test_threaded_2d_particles_equal_the_serial_loop_bit_for_bit(registry):
     """The oblique dam break on 70 x 70 particles (three chunks of particles, ten of pairs):
