@@ -72,15 +72,19 @@ def consistent_operator(positions, volume, geometry, c_left, c_right, constraine
     constrained (they are never used, and their supports are cut off)."""
     first = np.unique(face, return_index=True)[1]
     c0 = volume[geometry.left[first]] * c_left[first]
-    matrix, rhs = _constraints(volume, geometry, face, first.size, constrained)
-    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first)
+    # 1D: rows in particle order (a banded normal matrix); 2D: in nested-dissection order.
+    order = _dissection_order(positions, geometry, face, constrained) if geometry.dimension > 1 else None
+    matrix, rhs = _constraints(volume, geometry, face, first.size, constrained, order)
+    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first, ordered=order is not None)
     faces = c[face]
     return faces / volume[geometry.left], faces / volume[geometry.right]
 
 
-def _constraints(volume, geometry, face, n_faces, constrained):
+def _constraints(volume, geometry, face, n_faces, constrained, order=None):
     """The linear constraints A c = b on the faces: closure (d rows) and consistency
-    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together.
+    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together,
+    the particles in index order or, given ``order`` (the constrained particles' ranks in
+    ``_dissection_order``), in that order.
 
     A is assembled once, in CSC (a face per column, so the free faces are a cheap column
     slice), from one COO triple converted once: every pair writes its d + d(d+1)/2 entries at
@@ -92,7 +96,10 @@ def _constraints(volume, geometry, face, n_faces, constrained):
     n_rows = int(constrained.sum()) * per
     index = np.int32 if max(n_rows, n_faces) < 2 ** 31 else np.int64
     row_of = np.full(volume.size, -1, dtype=index)
-    row_of[constrained] = np.arange(0, n_rows, per, dtype=index)
+    if order is None:
+        row_of[constrained] = np.arange(0, n_rows, per, dtype=index)
+    else:
+        row_of[np.nonzero(constrained)[0][order]] = np.arange(0, n_rows, per, dtype=index)
     normal = geometry.normal
     rows, cols, vals = [], [], []
     for end, sign in ((geometry.left, 1.0), (geometry.right, -1.0)):
@@ -115,7 +122,7 @@ def _constraints(volume, geometry, face, n_faces, constrained):
     return matrix, rhs
 
 
-def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
+def _positive_least_norm(matrix, rhs, c0, positions, geometry, first, ordered=False):
     """min ||(c - c0) / s|| subject to A c = b and c >= FACE_FLOOR c0 (clip and solve again).
 
     s = max(c0, WEIGHT_FLOOR max c0): a face at the support's edge (c0 -> 0) would otherwise
@@ -125,7 +132,7 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
     scale = np.maximum(c0, WEIGHT_FLOOR * c0.max())
     fixed = np.zeros(c0.size, dtype=bool)
     for _ in range(MAX_CLIPS):
-        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed)
+        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed, ordered)
         low = ~fixed & (c < FACE_FLOOR * c0)
         if not low.any():
             if residual > TOLERANCE:
@@ -142,7 +149,7 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
                       f"(face of {_where(positions, geometry, first[p])}); increase h_ratio")
 
 
-def _solve_with_fixed(matrix, rhs, c0, scale, fixed):
+def _solve_with_fixed(matrix, rhs, c0, scale, fixed, ordered=False):
     """The least-norm faces with the fixed ones at the floor, else dropped (0), and the residual.
 
     Each attempt runs only if the previous ones missed TOLERANCE; the RETRY_SHIFT ones serve the
@@ -154,7 +161,7 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed):
     for shift in (SHIFT, RETRY_SHIFT):
         for floor in floors:
             try:
-                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift)
+                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, ordered)
             except RuntimeError:  # SuperLU: "Factor is exactly singular"
                 continue
             if residual <= TOLERANCE:
@@ -164,7 +171,7 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed):
     return best
 
 
-def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift):
+def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, ordered=False):
     """The least-norm solution in y = (c - c0) / scale of the free faces, the fixed ones at
     floor * c0, and the largest constraint residual.
 
@@ -179,7 +186,7 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift):
     free = scaled[:, free_index]
     y_fixed = (floor - 1.0) * c0[fixed_index] / scale[fixed_index]
     start = rhs - matrix @ c0 - scaled[:, fixed_index] @ y_fixed
-    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT)
+    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, ordered=ordered)
     y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
     c = c0.copy()
     c[fixed_index] = floor * c0[fixed_index]
@@ -219,7 +226,7 @@ def _refine(free, start, solve, y, patience=0):
     return (y, size) if not patience or size < best else (best_y, best)
 
 
-def _normal_solver(normal, shift, banded=True):
+def _normal_solver(normal, shift, banded=True, ordered=False):
     """solve(r) = (N + shift max diag(N) I)^-1 r for the symmetric normal matrix N.
 
     With rows ordered by particle, N is banded in 1D (a particle's rows meet only those of the
@@ -228,9 +235,22 @@ def _normal_solver(normal, shift, banded=True):
     across the ends couple the first and last particles) and factorisations that are not
     positive to round-off take the sparse LU (SuperLU, COLAMD ordering), and so does a nearly
     unshifted system (``banded=False``): with eigenvalues near 1e-18 of the largest, refinement
-    with the sparse LU converged in 5 steps where the banded Cholesky took 28."""
+    with the sparse LU converged in 5 steps where the banded Cholesky took 28.
+
+    ``ordered``: the rows are in nested-dissection order (2D, ``_dissection_order``), which
+    no band suits; the shifted N is symmetric positive definite, so SuperLU factorises it in
+    that order with diagonal pivots (Cholesky's elimination, no fill from pivoting: 20x
+    faster than COLAMD with partial pivoting at 10^4 particles). A zero pivot (round-off on
+    a nearly singular N) falls back to the pivoting LU."""
     n = normal.shape[0]
     shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
+    if ordered:
+        shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
+        try:
+            return spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                             options=dict(SymmetricMode=True)).solve
+        except RuntimeError:  # "Factor is exactly singular"
+            return spla.splu(shifted, permc_spec="COLAMD").solve
     # N is symmetric: its CSC arrays are its CSR arrays, whichever format the product returned.
     column = normal.indices
     if (2 * MAX_BAND + 1) * n >= 2 ** 31:
@@ -253,6 +273,55 @@ def _normal_solver(normal, shift, banded=True):
             return lambda r: sla.cho_solve_banded((factor, False), r, check_finite=False)
     shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
     return spla.splu(shifted, permc_spec="COLAMD").solve
+
+
+#: Particles of a nested-dissection leaf (ordered as they come): 64 particles' 320 rows are a
+#: dense enough block for SuperLU's supernodes; 32 and 128 gave within 10 % of the fill.
+DISSECTION_LEAF = 64
+
+
+def _dissection_order(positions, geometry, face, constrained):
+    """The constrained particles (their ranks among them) in nested-dissection order.
+
+    Rows of two particles meet in the normal matrix M M^T when a face has both as constrained
+    ends (a pair, or the two mirror pairs of one face at a wall), so its graph is the particle
+    graph G = B B^T, B the particle-face incidence. Recursive coordinate bisection: split a
+    part at the median of its longer side; the particles of the first half with a neighbour
+    in the second are the separator, numbered after both halves (George 1973, "Nested
+    dissection of a regular finite element mesh"). Eliminating the halves first confines
+    their fill to themselves and the separator: O(n log n) fill and O(n^1.5) work on a 2D
+    graph, against the band's O(n^2). Periodic sets have longer separators (the faces across
+    the ends), never a wrong order: any order factorises the same matrix."""
+    real = np.nonzero(constrained)[0]
+    rank = np.full(constrained.size, -1, dtype=np.int64)
+    rank[real] = np.arange(real.size)
+    ends = [], []
+    for end in (geometry.left, geometry.right):
+        use = rank[end] >= 0
+        ends[0].append(rank[end[use]])
+        ends[1].append(face[use])
+    particle, column = np.concatenate(ends[0]), np.concatenate(ends[1])
+    incidence = sp.csr_matrix((np.ones(particle.size), (particle, column)),
+                              shape=(real.size, int(face.max(initial=-1)) + 1))
+    graph = (incidence @ incidence.T).tocsr()
+    points = np.asarray(positions).reshape(constrained.size, -1)[real]
+    parts, stack = [], [np.arange(real.size)]
+    while stack:  # each part's separator, then its halves' parts: reversed, the halves come first
+        part = stack.pop()
+        if part.size <= DISSECTION_LEAF:
+            parts.append(part)
+            continue
+        axis = int(np.argmax(np.ptp(points[part], axis=0)))
+        sorted_part = part[np.argsort(points[part, axis], kind="stable")]
+        first, second = sorted_part[:part.size // 2], sorted_part[part.size // 2:]
+        in_second = np.zeros(real.size, dtype=bool)
+        in_second[second] = True
+        rows = graph[first]
+        touches = np.zeros(first.size, dtype=bool)
+        np.logical_or.at(touches, np.repeat(np.arange(first.size), np.diff(rows.indptr)), in_second[rows.indices])
+        parts.append(first[touches])
+        stack += [first[~touches], second]
+    return np.concatenate(parts[::-1])
 
 
 def _where(positions, geometry, p) -> str:
