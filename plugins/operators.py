@@ -187,7 +187,10 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, ordered=False):
     y_fixed = (floor - 1.0) * c0[fixed_index] / scale[fixed_index]
     start = rhs - matrix @ c0 - scaled[:, fixed_index] @ y_fixed
     solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, ordered=ordered)
-    y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
+    if ordered:
+        y, size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size))
+    else:
+        y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
     c = c0.copy()
     c[fixed_index] = floor * c0[fixed_index]
     c[free_index] += scale[free_index] * y
@@ -224,6 +227,61 @@ def _refine(free, start, solve, y, patience=0):
         y = y + free.T @ solve(residual)
     size = float(np.abs(start - free @ y).max())
     return (y, size) if not patience or size < best else (best_y, best)
+
+
+#: Conjugate-gradient steps of one correction (2D), and corrections (each from the residual
+#: recomputed from y). Measured, ±30 % jitter, cubic spline, h = 1.5 dx: the residual reaches
+#: 5e-13 in 17 steps at 10^4 particles (where stationary refinement stalls at 1e-9).
+CG_STEPS = 100
+CORRECTIONS = 5
+
+
+def _refine_by_gradients(free, start, solve, y):
+    """M y = start from y by conjugate gradients on M M^T preconditioned by ``solve`` (the
+    shifted factorisation), corrected from the residual recomputed from y until it is
+    round-off (ROUND_OFF), stops falling by 10 %, or CORRECTIONS corrections. Returns y and
+    its largest residual.
+
+    Stationary refinement y <- y + M^T (N + delta)^-1 (r - M y) reduces the component of an
+    eigenvalue lambda of N = M M^T only by delta / (lambda + delta) per step: in 2D many
+    eigenvalues lie below delta (the near-redundancy of section 16 of docs/numerics.md grows
+    with the set) and it stalls at 1e-9. The preconditioned matrix (N + delta)^-1 N has its
+    eigenvalues lambda / (lambda + delta) in (0, 1], all near 1 but those few, and conjugate
+    gradients remove one outlier per step or so. y is accumulated directly (y = M^T lambda),
+    so the recomputed residual is the round-off of M y, not of M M^T lambda with a large lambda."""
+    best, best_y = np.inf, y
+    for _ in range(CORRECTIONS):
+        residual = start - free @ y
+        size = float(np.abs(residual).max())
+        if size <= ROUND_OFF or size > 0.9 * best:
+            return (y, size) if size <= best else (best_y, best)
+        best, best_y = size, y
+        y = y + _conjugate_gradients(free, residual, solve)
+    size = float(np.abs(start - free @ y).max())
+    return (y, size) if size <= best else (best_y, best)
+
+
+def _conjugate_gradients(free, residual, solve):
+    """dy = M^T lambda with M M^T lambda = residual, by preconditioned conjugate gradients:
+    CG_STEPS steps at most, or until the recursive residual is a tenth of ROUND_OFF."""
+    dy = np.zeros(free.shape[1])
+    z = solve(residual)
+    direction, rz = z, float(residual @ z)
+    for _ in range(CG_STEPS):
+        step = free.T @ direction
+        image = free @ step
+        curvature = float(direction @ image)
+        if not curvature > 0.0:  # converged to round-off: nothing left to descend
+            break
+        alpha = rz / curvature
+        dy += alpha * step
+        residual = residual - alpha * image
+        if np.abs(residual).max() <= 0.1 * ROUND_OFF:
+            break
+        z = solve(residual)
+        rz, previous = float(residual @ z), rz
+        direction = z + (rz / previous) * direction
+    return dy
 
 
 def _normal_solver(normal, shift, banded=True, ordered=False):

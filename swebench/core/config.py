@@ -226,9 +226,6 @@ def _check_initial_state(scene, n, hx_variables, where, datum=0.0):
         a, b = scene.domain
         blocks = [(a + (np.arange(n) + 0.5) * (b - a) / n,)]
     else:
-        if datum:
-            raise ConfigError(f"{where}: datum = {datum:g} is set, but scene {scene.name!r} is {scene.dimension}D; "
-                              "the datum study is 1D only (remove datum)")
         blocks = _cell_blocks(scene.domain, n)
     for coords in blocks:
         try:

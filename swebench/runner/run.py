@@ -27,10 +27,11 @@ def run(config: RunConfig, registry, where: str = "run") -> RunResult:
 
 
 def raised_by(scene, datum: float):
-    """``scene`` with ``datum`` added to its topography; the initial depth, the boundary data and
-    the exact (h, q) are the scene's own, so the physical problem is unchanged."""
+    """``scene`` with ``datum`` added to its topography, Z(x) or Z(x, y); the initial depth and
+    discharges, the boundary data and the exact (h, q) or (h, hu, hv) are the scene's own (a
+    scene gives depths, not surface levels), so the physical problem is unchanged."""
     topography = scene.topography
-    return replace(scene, topography=lambda x: np.asarray(topography(x), dtype=float) + datum,
+    return replace(scene, topography=lambda *coords: np.asarray(topography(*coords), dtype=float) + datum,
                    z_shift=scene.z_shift + datum)
 
 
