@@ -260,11 +260,6 @@ def test_a_2d_run_too_big_for_the_memory_is_refused_before_it_allocates(monkeypa
         run2d("leveque-hump-2d", n=2000, steps=1)
 
 
-def test_datum_is_refused_on_a_2d_scene():
-    with pytest.raises(ConfigError, match="datum = 0.1 is set, but scene 'lake-immersed-2d' is 2D"):
-        run2d("lake-immersed-2d", n=8, datum=0.1)
-
-
 # -- extruded Goutal-Maurel bumps: every row is the 1D run ------------------------------------
 
 def assert_rows_are_the_1d_run(scene, scheme, n, t_end):

@@ -90,3 +90,45 @@ def test_the_datum_study_is_valid():
     study = load_study(STUDY)
     assert len(study.runs) == 38
     assert {run.datum for run in study.runs} == {0.0, 0.1, 0.4, 0.5, 1.2, 2.0}
+
+
+# -- two dimensions ------------------------------------------------------------------------------
+# On the 2D hydrostatic upwind loop the default tests of tests/test_cells2d.py compile (HLL, no
+# dry cells): nothing new to compile.
+
+def test_datum_in_2d_raises_the_topography_and_keeps_the_depth(registry):
+    # Z(x, y) + s at every cell, the initial depth and discharges the scene's own; the lake
+    # stays at rest (its surface is h + Z + s everywhere) and the record keeps the datum.
+    plain = run(RunConfig(scene="lake-immersed-2d", n=8, steps=10, **FV), registry)
+    raised = run(RunConfig(scene="lake-immersed-2d", n=8, steps=10, datum=0.5, **FV), registry)
+    np.testing.assert_allclose(raised.fields.z, plain.fields.z + 0.5, rtol=0, atol=1e-15)
+    h0, hu0, hv0, _ = registry.get("scene", "lake-immersed-2d").obj.initial_state(*raised.fields.positions.T)
+    assert raised.ok and np.abs(raised.fields.h - h0).max() < 1e-13
+    assert max(np.abs(raised.fields.q).max(), np.abs(raised.fields.hv).max()) < 1e-13
+    assert raised.record()["datum"] == 0.5 and raised.record()["dimension"] == 2
+
+
+def test_each_row_of_an_extruded_bump_with_a_datum_is_the_1d_run_with_that_datum(registry):
+    # The (H, X) scheme depends on the datum (H = h + Z + s): the 2D rows follow the 1D run with
+    # the same s (1e-12 relative), which differs from the run without it.
+    config = dict(n=50, t_end=10.0, datum=0.5, **FV)
+    one = run(RunConfig(scene="goutal-tf", **config), registry)
+    two = run(RunConfig(scene="goutal-tf-2d", **config), registry)
+    ny = np.unique(two.fields.positions[:, 1]).size
+    for field_2d, field_1d in ((two.fields.h, one.fields.h), (two.fields.q, one.fields.q)):
+        rows = field_2d.reshape(-1, ny)
+        np.testing.assert_allclose(rows, np.repeat(field_1d[:, None], ny, axis=1), rtol=1e-12, atol=0)
+    without = run(RunConfig(scene="goutal-tf", **dict(config, datum=0.0)), registry)
+    assert np.abs(without.fields.q - one.fields.q).max() > 1e-6 * np.abs(one.fields.q).max()
+
+
+@pytest.mark.slow  # the 2D hydrostatic reconstruction loop: a combination of its own to compile
+def test_hydrostatic_reconstruction_is_datum_invariant_in_2d(registry):
+    config = dict(scene="goutal-tfs-2d", scheme="hydrostatic-reconstruction", n=60, t_end=10.0)
+    base = run(RunConfig(**config), registry)
+    for datum in (0.1, 2.0):
+        raised = run(RunConfig(datum=datum, **config), registry)
+        for field in ("q", "hv", "h"):
+            a, b = getattr(raised.fields, field), getattr(base.fields, field)
+            assert np.abs(a - b).max() <= 1e-12 * max(np.abs(b).max(), 1e-300), (datum, field)
+        assert raised.metrics["l2_q"] == pytest.approx(base.metrics["l2_q"], rel=1e-12)
