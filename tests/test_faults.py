@@ -54,6 +54,7 @@ def test_an_error_row_is_marked_and_not_stored_a_numerical_failure_is_stored(tmp
     store = ResultStore(tmp_path / "runs")
     df = run_study(load_study(study_file(tmp_path, "test-flaky", [10, 14, 15])), faulty_registry, store=store)
     assert list(df["status"]) == ["ok", "error", "failed"]
+    assert list(df["dimension"]) == [1, 1, 1]  # the error row's from its scene
     assert df["reason"].iloc[1] == ("error: RuntimeError: a bug in the scheme (raised by scheme 'test-flaky' "
                                     f"(file {FAULTY}), in raise_on_14_fail_on_15())")
     stored = sorted(p.name for p in (tmp_path / "runs").iterdir())
@@ -102,6 +103,7 @@ def test_workers_that_die_before_any_run_give_error_rows_not_a_loop(tmp_path):
     df = run_study(study, load_registry([FAULTY, dies]), jobs=2, plugins=[FAULTY, dies])
     assert list(df["status"]) == ["error"] * 3
     assert set(df["reason"]) == {f"error: {execute.DEAD_POOL}"}
+    assert list(df["dimension"]) == [1] * 3  # made by the parent, from the scene
 
 
 # -- 3. SIGTERM ends the workers -------------------------------------------------------------

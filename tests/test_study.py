@@ -274,6 +274,25 @@ def test_a_raising_run_becomes_an_error_row_and_the_rest_is_kept(tmp_path, jobs)
     assert (df.loc[df["status"] == "ok", "l2_q"] == 10.0 / 200).all()
     # The failed row carries the resolved configuration (the scheme's default kernel).
     assert failed["kernel"].iloc[0] == "cubic-spline"
+    # Every row has its scene's dimension, the error rows and the rows of a run_fn that gives
+    # its result no scene.
+    assert list(df["dimension"]) == [1] * 6
+
+
+def test_error_rows_of_2d_and_1d_scenes_have_their_dimension(tmp_path, registry):
+    study = load_study(write(tmp_path, """
+        name = "dimensions"
+        [[sweep]]
+        scene = ["lake-immersed-2d", "lake-immersed"]
+        scheme = "hydrostatic-upwind"
+        n = 8
+    """))
+
+    def raising_run(config, registry):
+        raise RuntimeError("boom")
+
+    df = run_study(study, registry, run_fn=raising_run)
+    assert list(df["status"]) == ["error", "error"] and list(df["dimension"]) == [2, 1]
 
 
 def test_a_config_error_raised_by_a_run_stops_the_study_and_names_the_sweep(tmp_path):

@@ -21,7 +21,7 @@ from swebench.core.errors import ConfigError, SwebenchError
 from swebench.runner.run import resolve_run
 from swebench.runner.store import ResultStore, column_order, describe, run_key
 from swebench.runner.study import Study, resolve_runs
-from swebench.runner.worker import ERROR, error_row, init_worker, is_error, run_in_worker, run_one
+from swebench.runner.worker import ERROR, error_row, init_worker, is_error, run_in_worker, run_one, with_dimension
 
 # -- running -------------------------------------------------------------------------------
 
@@ -78,6 +78,7 @@ def run_study(study: Study, registry, run_fn: Callable | None = None, jobs: int 
     def finish(i: int, row: dict) -> None:
         # The label names a run without changing it: a stored row takes the current one.
         row["label"] = resolved[i].label
+        with_dimension(row, registry)  # error rows made here, or by a worker that lost its registry
         fields = row.pop("_fields", None)
         rows[i] = row
         if store is not None and not is_error(row):  # an error is no result: never stored

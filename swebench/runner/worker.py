@@ -30,14 +30,28 @@ def run_one(run_fn, config: RunConfig, resolved: RunConfig, where: str, registry
         from swebench.runner.run import blame
 
         culprit = blame(exc, registry) if registry is not None else ""
-        return error_row(resolved, f"{type(exc).__name__}: {exc}" + (f" (raised by {culprit})" if culprit else ""))
+        row = error_row(resolved, f"{type(exc).__name__}: {exc}" + (f" (raised by {culprit})" if culprit else ""))
+        return with_dimension(row, registry)
 
 
 def error_row(resolved: RunConfig, exc: BaseException | str) -> dict:
-    """The row of a run that did not produce a result (status ``"error"``)."""
+    """The row of a run that did not produce a result (status ``"error"``); its ``dimension``
+    is empty until :func:`with_dimension` fills it from the scene."""
     what = exc if isinstance(exc, str) else f"{type(exc).__name__}: {exc}"
     what = " ".join(what.split())  # one line in a table cell
     return RunResult(config=resolved.as_dict(), status=ERROR, reason=f"error: {what}").record()
+
+
+def with_dimension(row: dict, registry) -> dict:
+    """``row`` with its ``dimension`` column filled from its scene when the run left it empty
+    (an error row has neither scene nor fields): every row of a table can then be selected
+    by dimension. A scene the registry does not know leaves it empty."""
+    if row.get("dimension") is None and registry is not None:
+        try:
+            row["dimension"] = registry.get("scene", row.get("scene")).obj.dimension
+        except SwebenchError:
+            pass
+    return row
 
 
 def is_error(row: dict) -> bool:
