@@ -1,0 +1,119 @@
+"""The consistent operator's solver in two dimensions (plugins/operators.py; docs/numerics.md
+section 16, "The solver in two dimensions"): the constraint rows in nested-dissection order,
+the shifted normal matrix factorised with diagonal pivots, the residual brought to round-off
+by preconditioned conjugate gradients.
+
+The default tests use sets of 576-1024 particles (under a second each, nothing compiled);
+the 10^4-particle builds are ``slow``."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from swebench.core.geometry import Domain
+from swebench.core.registry import load_registry
+from swebench.engine import particles2d as p2
+from swebench.engine.particles import apply_operator, faces, operator_defects
+from swebench.plugins import operators
+
+REG = load_registry()
+KERNEL = REG.get("kernel", "cubic-spline").obj
+CONSISTENT = REG.get("operator", "consistent").obj
+UNIT = Domain((0.0, 0.0), (1.0, 1.0))
+WALLS = dict(left="wall", right="wall", bottom="wall", top="wall")
+MIXED = dict(left="wall", right="outflow", bottom="periodic", top="periodic")
+
+
+def set_up(n, layout="square", jitter=0.0, edges=WALLS, h_ratio=1.5):
+    ghosted, raw, _ = p2.setup(UNIT, edges, n, KERNEL, h_ratio, layout, jitter, 1, "cubic-spline")
+    real = np.zeros(ghosted.positions.shape[0], dtype=bool)
+    real[ghosted.real] = True
+    return ghosted, raw, real
+
+
+def measured(ghosted, raw, real):
+    """(closure, consistency, antisymmetry, the smallest face / SPH face) of the consistent faces."""
+    pairs = apply_operator(CONSISTENT, raw, ghosted, periodic=False)
+    closure, consistency = operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right, real)
+    at_left = ghosted.volume[pairs.left] * pairs.c_left
+    at_right = ghosted.volume[pairs.right] * pairs.c_right
+    antisymmetry = float((np.abs(at_left - at_right) / np.abs(at_left)).max())
+    sph = ghosted.volume[raw.left] * raw.c_left
+    return closure, consistency, antisymmetry, float((at_left / sph).min())
+
+
+@pytest.mark.parametrize("n, layout, jitter, edges", [(32, "square", 0.3, WALLS), (24, "hexagonal", 0.2, MIXED)],
+                         ids=["square-30%-walls", "hexagonal-20%-mixed"])
+def test_2d_faces_are_closed_and_consistent_to_round_off(n, layout, jitter, edges):
+    """Closure and consistency to round-off (2e-15 relative; measured 3e-16 and 2e-15 where
+    stationary refinement left 4e-14), one face per pair (1e-15), every face kept at the
+    floor (>= 5 % of its SPH face: none dropped at h = 1.5 dx; the SPH faces of a face's two
+    mirror pairs agree to 1e-11, hence the 1e-9)."""
+    closure, consistency, antisymmetry, smallest = measured(*set_up(n, layout, jitter, edges))
+    assert closure <= 2e-15 and consistency <= 5e-15
+    assert antisymmetry <= 1e-15
+    assert smallest >= operators.FACE_FLOOR * (1 - 1e-9)
+
+
+def test_the_dissection_order_is_a_permutation_that_reduces_the_fill():
+    """The constrained particles, each once; factorising the normal matrix in that order fills
+    in less than in the particles' index order (diagonal pivots) and than the pivoting LU
+    with COLAMD did (measured, 1024 particles: 3.3e6 against 4.1e6 and 5.1e6 entries; 1.15e7
+    against 1.58e7 and 2.21e7 at 2500, factorised in 0.85 s against 2.2 s and 4.5 s)."""
+    ghosted, raw, real = set_up(32, "square", 0.3)
+    geometry = raw.geometry
+    face = faces(ghosted, raw, periodic=False)
+    order = operators._dissection_order(ghosted.positions, geometry, face, real)
+    assert np.array_equal(np.sort(order), np.arange(real.sum()))
+    fill = {}
+    for name, rows, pivots in (("index", None, False), ("colamd", None, True), ("dissection", order, False)):
+        matrix, _ = operators._constraints(ghosted.volume, geometry, face, int(face.max()) + 1, real, rows)
+        normal = (matrix @ matrix.T).tocsc()
+        shifted = (normal + 1e-14 * normal.diagonal().max() * sp.identity(normal.shape[0])).tocsc()
+        if pivots:
+            factor = spla.splu(shifted, permc_spec="COLAMD")
+        else:
+            factor = spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0, options=dict(SymmetricMode=True))
+        fill[name] = factor.L.nnz + factor.U.nnz
+    assert fill["dissection"] <= 0.9 * fill["index"] and fill["dissection"] <= 0.7 * fill["colamd"]
+
+
+def test_conjugate_gradients_solve_a_system_stationary_refinement_cannot():
+    """On a nearly singular system (eigenvalues 1, 1e-15 and 1e-16 against the shift 1e-14)
+    stationary refinement gains a factor ~1.1 per step on the small ones; conjugate gradients
+    preconditioned by the same shifted solve reach round-off in a few steps."""
+    rng = np.random.default_rng(0)
+    basis, _ = np.linalg.qr(rng.standard_normal((6, 6)))
+    singular = np.array([1.0, 0.5, 0.2, 1e-7, np.sqrt(1e-15), np.sqrt(1e-16)])  # of M (6 x 9)
+    m = sp.csc_matrix(basis @ np.hstack([np.diag(singular), np.zeros((6, 3))]))
+    start = m @ rng.standard_normal(9)
+    solve = operators._normal_solver((m @ m.T).tocsc(), operators.SHIFT, banded=False, ordered=True)
+    y, size = operators._refine_by_gradients(m, start, solve, np.zeros(9))
+    assert size <= operators.ROUND_OFF and np.abs(start - m @ y).max() == size
+    _, stalled = operators._refine(m, start, solve, np.zeros(9))
+    assert stalled > 1e3 * operators.ROUND_OFF
+
+
+# -- at scale (slow) ---------------------------------------------------------------------------
+
+@pytest.mark.slow
+@pytest.mark.parametrize("layout, jitter, limit", [("square", 0.0, 30.0), ("square", 0.3, 90.0)],
+                         ids=["lattice", "jittered-30%"])
+def test_ten_thousand_2d_particles_build_in_seconds(layout, jitter, limit):
+    """10^4 particles (100 x 100, walls, cubic spline, h = 1.5 dx): closure and consistency to
+    1e-14 (measured 4e-16 and 2e-15), faces positive, built in at most ``limit`` s of process
+    CPU (measured on the shared machine: 6 s and 23 s; 191 s for the jittered set with the
+    COLAMD-ordered LU and stationary refinement, which stalled at a closure defect of 4e-9)."""
+    ghosted, raw, real = set_up(100, layout, jitter)
+    start = time.process_time()
+    closure, consistency, antisymmetry, smallest = measured(ghosted, raw, real)
+    seconds = time.process_time() - start
+    print(f"\nconsistent operator, 10^4 2D particles ({layout}, jitter {jitter}): {seconds:.1f} s CPU, "
+          f"closure {closure:.1e}, consistency {consistency:.1e}")
+    assert closure <= 1e-14 and consistency <= 1e-14 and antisymmetry <= 1e-15 and smallest >= 0.0
+    assert seconds <= limit
