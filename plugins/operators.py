@@ -299,16 +299,22 @@ def _normal_solver(normal, shift, banded=True, ordered=False):
     no band suits; the shifted N is symmetric positive definite, so SuperLU factorises it in
     that order with diagonal pivots (Cholesky's elimination, no fill from pivoting: 20x
     faster than COLAMD with partial pivoting at 10^4 particles). A zero pivot (round-off on
-    a nearly singular N) falls back to the pivoting LU."""
+    a nearly singular N) falls back to the pivoting LU. The factor grows as N^1.5 (2.8 GB at
+    4e4 particles): a set whose factor does not fit is one ConfigError, not SuperLU's."""
     n = normal.shape[0]
     shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
     if ordered:
         shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
         try:
-            return spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0,
-                             options=dict(SymmetricMode=True)).solve
-        except RuntimeError:  # "Factor is exactly singular"
-            return spla.splu(shifted, permc_spec="COLAMD").solve
+            try:
+                return spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                                 options=dict(SymmetricMode=True)).solve
+            except RuntimeError:  # "Factor is exactly singular"
+                return spla.splu(shifted, permc_spec="COLAMD").solve
+        except (MemoryError, SystemError) as exc:  # SuperLU: "Can't expand MemType", then SystemError
+            raise ConfigError(f"operator consistent: the sparse factorisation of the 2D constraints ({n} rows) ran "
+                              f"out of memory ({type(exc).__name__}); it reaches about 4e4 particles in 3 GB: use "
+                              "fewer particles, or operator = 'sph' or 'renormalised'") from None
     # N is symmetric: its CSC arrays are its CSR arrays, whichever format the product returned.
     column = normal.indices
     if (2 * MAX_BAND + 1) * n >= 2 ** 31:

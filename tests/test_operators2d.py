@@ -15,6 +15,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from swebench.core.errors import ConfigError
 from swebench.core.geometry import Domain
 from swebench.core.registry import load_registry
 from swebench.engine import particles2d as p2
@@ -97,6 +98,17 @@ def test_conjugate_gradients_solve_a_system_stationary_refinement_cannot():
     assert size <= operators.ROUND_OFF and np.abs(start - m @ y).max() == size
     _, stalled = operators._refine(m, start, solve, np.zeros(9))
     assert stalled > 1e3 * operators.ROUND_OFF
+
+
+def test_a_factorisation_out_of_memory_is_one_clear_error(monkeypatch):
+    def out_of_memory(*args, **kwargs):
+        raise SystemError("gstrf was called with invalid arguments")  # what SuperLU raises then
+
+    ghosted, raw, _ = set_up(8)
+    monkeypatch.setattr(operators.spla, "splu", out_of_memory)
+    with pytest.raises(ConfigError, match=r"operator consistent: the sparse factorisation of the 2D constraints "
+                                          r"\(\d+ rows\) ran out of memory .*use fewer particles"):
+        apply_operator(CONSISTENT, raw, ghosted, periodic=False)
 
 
 # -- at scale (slow) ---------------------------------------------------------------------------
