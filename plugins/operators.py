@@ -73,9 +73,9 @@ def consistent_operator(positions, volume, geometry, c_left, c_right, constraine
     first = np.unique(face, return_index=True)[1]
     c0 = volume[geometry.left[first]] * c_left[first]
     # 1D: rows in particle order (a banded normal matrix); 2D: in nested-dissection order.
-    order = _dissection_order(positions, geometry, face, constrained) if geometry.dimension > 1 else None
+    order, tree = _dissection_order(positions, geometry, face, constrained) if geometry.dimension > 1 else (None, None)
     matrix, rhs = _constraints(volume, geometry, face, first.size, constrained, order)
-    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first, ordered=order is not None)
+    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first, tree)
     faces = c[face]
     return faces / volume[geometry.left], faces / volume[geometry.right]
 
@@ -122,7 +122,7 @@ def _constraints(volume, geometry, face, n_faces, constrained, order=None):
     return matrix, rhs
 
 
-def _positive_least_norm(matrix, rhs, c0, positions, geometry, first, ordered=False):
+def _positive_least_norm(matrix, rhs, c0, positions, geometry, first, tree=None):
     """min ||(c - c0) / s|| subject to A c = b and c >= FACE_FLOOR c0 (clip and solve again).
 
     s = max(c0, WEIGHT_FLOOR max c0): a face at the support's edge (c0 -> 0) would otherwise
@@ -132,7 +132,7 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first, ordered=Fa
     scale = np.maximum(c0, WEIGHT_FLOOR * c0.max())
     fixed = np.zeros(c0.size, dtype=bool)
     for _ in range(MAX_CLIPS):
-        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed, ordered)
+        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed, tree)
         low = ~fixed & (c < FACE_FLOOR * c0)
         if not low.any():
             if residual > TOLERANCE:
@@ -149,7 +149,7 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first, ordered=Fa
                       f"(face of {_where(positions, geometry, first[p])}); increase h_ratio")
 
 
-def _solve_with_fixed(matrix, rhs, c0, scale, fixed, ordered=False):
+def _solve_with_fixed(matrix, rhs, c0, scale, fixed, tree=None):
     """The least-norm faces with the fixed ones at the floor, else dropped (0), and the residual.
 
     Each attempt runs only if the previous ones missed TOLERANCE; the RETRY_SHIFT ones serve the
@@ -161,7 +161,7 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed, ordered=False):
     for shift in (SHIFT, RETRY_SHIFT):
         for floor in floors:
             try:
-                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, ordered)
+                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree)
             except RuntimeError:  # SuperLU: "Factor is exactly singular"
                 continue
             if residual <= TOLERANCE:
@@ -171,7 +171,7 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed, ordered=False):
     return best
 
 
-def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, ordered=False):
+def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None):
     """The least-norm solution in y = (c - c0) / scale of the free faces, the fixed ones at
     floor * c0, and the largest constraint residual.
 
@@ -186,8 +186,8 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, ordered=False):
     free = scaled[:, free_index]
     y_fixed = (floor - 1.0) * c0[fixed_index] / scale[fixed_index]
     start = rhs - matrix @ c0 - scaled[:, fixed_index] @ y_fixed
-    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, ordered=ordered)
-    if ordered:
+    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, tree=tree)
+    if tree is not None:
         y, size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size))
     else:
         y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
@@ -284,7 +284,7 @@ def _conjugate_gradients(free, residual, solve):
     return dy
 
 
-def _normal_solver(normal, shift, banded=True, ordered=False):
+def _normal_solver(normal, shift, banded=True, tree=None):
     """solve(r) = (N + shift max diag(N) I)^-1 r for the symmetric normal matrix N.
 
     With rows ordered by particle, N is banded in 1D (a particle's rows meet only those of the
@@ -295,17 +295,21 @@ def _normal_solver(normal, shift, banded=True, ordered=False):
     unshifted system (``banded=False``): with eigenvalues near 1e-18 of the largest, refinement
     with the sparse LU converged in 5 steps where the banded Cholesky took 28.
 
-    ``ordered``: the rows are in nested-dissection order (2D, ``_dissection_order``), which
-    no band suits; the shifted N is symmetric positive definite, so SuperLU factorises it in
-    that order with diagonal pivots (Cholesky's elimination, no fill from pivoting: 20x
-    faster than COLAMD with partial pivoting at 10^4 particles). A zero pivot (round-off on
-    a nearly singular N) falls back to the pivoting LU. The factor grows as N^1.5 (2.8 GB at
-    4e4 particles): a set whose factor does not fit is one ConfigError, not SuperLU's."""
+    ``tree``: the rows are in the nested-dissection order of that tree (2D,
+    ``_dissection_order``), which no band suits. The shifted N is symmetric positive definite:
+    it is factorised by the multifrontal Cholesky on the tree. If round-off makes a pivot
+    non-positive (a nearly singular N), SuperLU factorises it instead, in the same order with
+    diagonal pivots, or with COLAMD and partial pivoting if a pivot is exactly zero. A set
+    whose factor does not fit in memory is one ConfigError."""
     n = normal.shape[0]
     shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
-    if ordered:
-        shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
+    if tree is not None:
         try:
+            try:
+                return _MultifrontalCholesky(normal, tree, shift).solve
+            except sla.LinAlgError:  # "not positive definite"
+                pass
+            shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
             try:
                 return spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0,
                                  options=dict(SymmetricMode=True)).solve
@@ -313,8 +317,8 @@ def _normal_solver(normal, shift, banded=True, ordered=False):
                 return spla.splu(shifted, permc_spec="COLAMD").solve
         except (MemoryError, SystemError) as exc:  # SuperLU: "Can't expand MemType", then SystemError
             raise ConfigError(f"operator consistent: the sparse factorisation of the 2D constraints ({n} rows) ran "
-                              f"out of memory ({type(exc).__name__}); it reaches about 4e4 particles in 3 GB: use "
-                              "fewer particles, or operator = 'sph' or 'renormalised'") from None
+                              f"out of memory ({type(exc).__name__}); use fewer particles, or operator = 'sph' "
+                              "or 'renormalised'") from None
     # N is symmetric: its CSC arrays are its CSR arrays, whichever format the product returned.
     column = normal.indices
     if (2 * MAX_BAND + 1) * n >= 2 ** 31:
@@ -345,7 +349,9 @@ DISSECTION_LEAF = 64
 
 
 def _dissection_order(positions, geometry, face, constrained):
-    """The constrained particles (their ranks among them) in nested-dissection order.
+    """The constrained particles (their ranks among them) in nested-dissection order, and the
+    dissection tree: (order, tree), tree a list of (particles, children) in post-order, whose
+    particles are consecutive in ``order`` in that sequence.
 
     Rows of two particles meet in the normal matrix M M^T when a face has both as constrained
     ends (a pair, or the two mirror pairs of one face at a wall), so its graph is the particle
@@ -369,23 +375,93 @@ def _dissection_order(positions, geometry, face, constrained):
                               shape=(real.size, int(face.max(initial=-1)) + 1))
     graph = (incidence @ incidence.T).tocsr()
     points = np.asarray(positions).reshape(constrained.size, -1)[real]
-    parts, stack = [], [np.arange(real.size)]
-    while stack:  # each part's separator, then its halves' parts: reversed, the halves come first
-        part = stack.pop()
-        if part.size <= DISSECTION_LEAF:
-            parts.append(part)
-            continue
-        axis = int(np.argmax(np.ptp(points[part], axis=0)))
-        sorted_part = part[np.argsort(points[part, axis], kind="stable")]
-        first, second = sorted_part[:part.size // 2], sorted_part[part.size // 2:]
-        in_second = np.zeros(real.size, dtype=bool)
-        in_second[second] = True
-        rows = graph[first]
-        touches = np.zeros(first.size, dtype=bool)
-        np.logical_or.at(touches, np.repeat(np.arange(first.size), np.diff(rows.indptr)), in_second[rows.indices])
-        parts.append(first[touches])
-        stack += [first[~touches], second]
-    return np.concatenate(parts[::-1])
+    order, tree = [], []
+    _dissect(np.arange(real.size), points, graph, order, tree)
+    return np.concatenate(order), tree
+
+
+def _dissect(part, points, graph, order, tree) -> int:
+    """Dissect ``part``: its particles appended to ``order`` (halves, then separator), its
+    nodes to ``tree`` in post-order; returns the index of its node."""
+    if part.size <= DISSECTION_LEAF:
+        order.append(part)
+        tree.append((part.size, ()))
+        return len(tree) - 1
+    axis = int(np.argmax(np.ptp(points[part], axis=0)))
+    sorted_part = part[np.argsort(points[part, axis], kind="stable")]
+    first, second = sorted_part[:part.size // 2], sorted_part[part.size // 2:]
+    in_second = np.zeros(points.shape[0], dtype=bool)
+    in_second[second] = True
+    rows = graph[first]
+    touches = np.zeros(first.size, dtype=bool)
+    np.logical_or.at(touches, np.repeat(np.arange(first.size), np.diff(rows.indptr)), in_second[rows.indices])
+    children = (_dissect(first[~touches], points, graph, order, tree), _dissect(second, points, graph, order, tree))
+    order.append(first[touches])
+    tree.append((int(touches.sum()), children))
+    return len(tree) - 1
+
+
+class _MultifrontalCholesky:
+    """N + shift I = L L^T for a symmetric positive definite N whose rows are in the dissection
+    order of ``tree`` (the same number of rows per particle): a multifrontal Cholesky factorisation with dense
+    fronts (LAPACK), and its solve.
+
+    Each node of the tree, children first, assembles a dense front on its own rows and its
+    border (the later rows its own rows or its children's updates reach): N's entries in its
+    own rows, plus its children's update matrices. Its own rows are eliminated (L11 L11^T = F11,
+    L21 = F21 L11^-T) and the Schur complement F22 - L21 L21^T goes to its parent. The fill is
+    the same as for any elimination in this order; the work is dense BLAS-3 on the fronts
+    (the largest is the first separator's: ~5 sqrt(N) x 3 rows) and L alone is stored, half of
+    an LU's factors."""
+
+    def __init__(self, normal, tree, shift=0.0):
+        n = normal.shape[0]
+        per = n // sum(size for size, _ in tree)
+        # N is symmetric: its CSC arrays are its CSR arrays.
+        normal = sp.csr_matrix((normal.data, normal.indices, normal.indptr), shape=normal.shape)
+        local = np.full(n, -1, dtype=np.int64)
+        self.nodes, updates, start = [], {}, 0
+        for size, children in tree:
+            own = np.arange(start * per, (start + size) * per)
+            start += size
+            lo, hi = own[0] if own.size else 0, (own[-1] + 1) if own.size else 0
+            cells = slice(normal.indptr[lo], normal.indptr[hi]) if own.size else slice(0, 0)
+            columns, values = normal.indices[cells], normal.data[cells]
+            rows = np.repeat(np.arange(own.size), np.diff(normal.indptr[lo:hi + 1])) if own.size else columns
+            keep = columns >= lo  # earlier columns came with the descendants' fronts
+            rows, columns, values = rows[keep], columns[keep], values[keep]
+            pieces = [columns[columns >= hi]] + [updates[c][0] for c in children]
+            border = np.unique(np.concatenate(pieces)) if pieces else np.zeros(0, dtype=np.int64)
+            border = border[border >= hi] if own.size else border
+            index = np.concatenate((own, border))
+            local[index] = np.arange(index.size)
+            front = np.zeros((index.size, index.size))
+            front[rows, local[columns]] = values
+            front[local[columns], rows] = values
+            for c in children:
+                child_index, child_update = updates.pop(c)
+                at = local[child_index]
+                front[np.ix_(at, at)] += child_update
+            m = own.size
+            front[np.arange(m), np.arange(m)] += shift
+            l11 = sla.cholesky(front[:m, :m], lower=True, check_finite=False) if m else np.zeros((0, 0))
+            l21 = (sla.solve_triangular(l11, front[m:, :m].T, lower=True, check_finite=False).T
+                   if m else np.zeros((border.size, 0)))
+            updates[len(self.nodes)] = (border, front[m:, m:] - l21 @ l21.T)
+            self.nodes.append((lo, hi, border, l11, l21))
+            local[index] = -1
+
+    def solve(self, r):
+        x = np.array(r, dtype=float)
+        for lo, hi, border, l11, l21 in self.nodes:
+            if hi > lo:
+                x[lo:hi] = sla.solve_triangular(l11, x[lo:hi], lower=True, check_finite=False)
+                x[border] -= l21 @ x[lo:hi]
+        for lo, hi, border, l11, l21 in reversed(self.nodes):
+            if hi > lo:
+                x[lo:hi] = sla.solve_triangular(l11, x[lo:hi] - l21.T @ x[border], lower=True, trans="T",
+                                                check_finite=False)
+        return x
 
 
 def _where(positions, geometry, p) -> str:

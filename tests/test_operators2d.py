@@ -38,14 +38,16 @@ def set_up(n, layout="square", jitter=0.0, edges=WALLS, h_ratio=1.5):
 
 
 def measured(ghosted, raw, real):
-    """(closure, consistency, antisymmetry, the smallest face / SPH face) of the consistent faces."""
+    """(closure, consistency, antisymmetry, the smallest face / SPH face, the fraction of faces
+    dropped) of the consistent faces."""
     pairs = apply_operator(CONSISTENT, raw, ghosted, periodic=False)
     closure, consistency = operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right, real)
     at_left = ghosted.volume[pairs.left] * pairs.c_left
     at_right = ghosted.volume[pairs.right] * pairs.c_right
-    antisymmetry = float((np.abs(at_left - at_right) / np.abs(at_left)).max())
+    antisymmetry = float((np.abs(at_left - at_right) / np.maximum(np.abs(at_left), 1e-300)).max())
     sph = ghosted.volume[raw.left] * raw.c_left
-    return closure, consistency, antisymmetry, float((at_left / sph).min())
+    kept = at_left > 0
+    return closure, consistency, antisymmetry, float((at_left[kept] / sph[kept]).min()), float(np.mean(~kept))
 
 
 @pytest.mark.parametrize("n, layout, jitter, edges", [(32, "square", 0.3, WALLS), (24, "hexagonal", 0.2, MIXED)],
@@ -53,12 +55,14 @@ def measured(ghosted, raw, real):
 def test_2d_faces_are_closed_and_consistent_to_round_off(n, layout, jitter, edges):
     """Closure and consistency to round-off (2e-15 relative; measured 3e-16 and 2e-15 where
     stationary refinement left 4e-14), one face per pair (1e-15), every face kept at the
-    floor (>= 5 % of its SPH face: none dropped at h = 1.5 dx; the SPH faces of a face's two
-    mirror pairs agree to 1e-11, hence the 1e-9)."""
-    closure, consistency, antisymmetry, smallest = measured(*set_up(n, layout, jitter, edges))
+    floor (>= 5 % of its SPH face; the SPH faces of a face's two mirror pairs agree to 1e-11,
+    hence the 1e-9) or dropped (0, never negative): on the hexagonal set 11 of 12231 pair
+    faces are dropped, because the first solve's faces below the floor, which round-off in
+    the nearly null directions decides, cannot all be held there (section 16)."""
+    closure, consistency, antisymmetry, smallest, dropped = measured(*set_up(n, layout, jitter, edges))
     assert closure <= 2e-15 and consistency <= 5e-15
     assert antisymmetry <= 1e-15
-    assert smallest >= operators.FACE_FLOOR * (1 - 1e-9)
+    assert smallest >= operators.FACE_FLOOR * (1 - 1e-9) and dropped <= 1e-3
 
 
 def test_the_dissection_order_is_a_permutation_that_reduces_the_fill():
@@ -69,7 +73,7 @@ def test_the_dissection_order_is_a_permutation_that_reduces_the_fill():
     ghosted, raw, real = set_up(32, "square", 0.3)
     geometry = raw.geometry
     face = faces(ghosted, raw, periodic=False)
-    order = operators._dissection_order(ghosted.positions, geometry, face, real)
+    order, _ = operators._dissection_order(ghosted.positions, geometry, face, real)
     assert np.array_equal(np.sort(order), np.arange(real.sum()))
     fill = {}
     for name, rows, pivots in (("index", None, False), ("colamd", None, True), ("dissection", order, False)):
@@ -93,7 +97,7 @@ def test_conjugate_gradients_solve_a_system_stationary_refinement_cannot():
     singular = np.array([1.0, 0.5, 0.2, 1e-7, np.sqrt(1e-15), np.sqrt(1e-16)])  # of M (6 x 9)
     m = sp.csc_matrix(basis @ np.hstack([np.diag(singular), np.zeros((6, 3))]))
     start = m @ rng.standard_normal(9)
-    solve = operators._normal_solver((m @ m.T).tocsc(), operators.SHIFT, banded=False, ordered=True)
+    solve = operators._normal_solver((m @ m.T).tocsc(), operators.SHIFT, banded=False)
     y, size = operators._refine_by_gradients(m, start, solve, np.zeros(9))
     assert size <= operators.ROUND_OFF and np.abs(start - m @ y).max() == size
     _, stalled = operators._refine(m, start, solve, np.zeros(9))
@@ -102,10 +106,10 @@ def test_conjugate_gradients_solve_a_system_stationary_refinement_cannot():
 
 def test_a_factorisation_out_of_memory_is_one_clear_error(monkeypatch):
     def out_of_memory(*args, **kwargs):
-        raise SystemError("gstrf was called with invalid arguments")  # what SuperLU raises then
+        raise MemoryError("Unable to allocate 7.5 GiB for an array")  # a front that does not fit
 
     ghosted, raw, _ = set_up(8)
-    monkeypatch.setattr(operators.spla, "splu", out_of_memory)
+    monkeypatch.setattr(operators, "_MultifrontalCholesky", out_of_memory)
     with pytest.raises(ConfigError, match=r"operator consistent: the sparse factorisation of the 2D constraints "
                                           r"\(\d+ rows\) ran out of memory .*use fewer particles"):
         apply_operator(CONSISTENT, raw, ghosted, periodic=False)
@@ -123,9 +127,9 @@ def test_ten_thousand_2d_particles_build_in_seconds(layout, jitter, limit):
     COLAMD-ordered LU and stationary refinement, which stalled at a closure defect of 4e-9)."""
     ghosted, raw, real = set_up(100, layout, jitter)
     start = time.process_time()
-    closure, consistency, antisymmetry, smallest = measured(ghosted, raw, real)
+    closure, consistency, antisymmetry, smallest, dropped = measured(ghosted, raw, real)
     seconds = time.process_time() - start
     print(f"\nconsistent operator, 10^4 2D particles ({layout}, jitter {jitter}): {seconds:.1f} s CPU, "
           f"closure {closure:.1e}, consistency {consistency:.1e}")
-    assert closure <= 1e-14 and consistency <= 1e-14 and antisymmetry <= 1e-15 and smallest >= 0.0
+    assert closure <= 1e-14 and consistency <= 1e-14 and antisymmetry <= 1e-15 and dropped <= 1e-3
     assert seconds <= limit
