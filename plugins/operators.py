@@ -343,8 +343,8 @@ def _normal_solver(normal, shift, banded=True, tree=None):
     return spla.splu(shifted, permc_spec="COLAMD").solve
 
 
-#: Particles of a nested-dissection leaf (ordered as they come): 64 particles' 320 rows are a
-#: dense enough block for SuperLU's supernodes; 32 and 128 gave within 10 % of the fill.
+#: Particles of a nested-dissection leaf (ordered as they come): 64 particles' 320 rows make
+#: a front large enough for dense BLAS-3 and small enough to waste little on the leaf's zeros.
 DISSECTION_LEAF = 64
 
 
@@ -402,17 +402,18 @@ def _dissect(part, points, graph, order, tree) -> int:
 
 
 class _MultifrontalCholesky:
-    """N + shift I = L L^T for a symmetric positive definite N whose rows are in the dissection
-    order of ``tree`` (the same number of rows per particle): a multifrontal Cholesky factorisation with dense
-    fronts (LAPACK), and its solve.
+    """N + shift I = L L^T for a symmetric positive definite N whose rows are in the order of
+    ``tree`` (``_dissection_order``: its nodes in post-order, each with its number of
+    particles, the same number of rows per particle, and its children): a multifrontal
+    Cholesky factorisation with dense fronts (LAPACK), and its solve (Duff & Reid 1983).
 
-    Each node of the tree, children first, assembles a dense front on its own rows and its
-    border (the later rows its own rows or its children's updates reach): N's entries in its
-    own rows, plus its children's update matrices. Its own rows are eliminated (L11 L11^T = F11,
-    L21 = F21 L11^-T) and the Schur complement F22 - L21 L21^T goes to its parent. The fill is
-    the same as for any elimination in this order; the work is dense BLAS-3 on the fronts
-    (the largest is the first separator's: ~5 sqrt(N) x 3 rows) and L alone is stored, half of
-    an LU's factors."""
+    Each node, after its children, assembles a dense front on its own rows and its border
+    (the later rows that its own rows or its children's updates reach): N's entries in its own
+    rows, plus its children's update matrices. Its own rows are eliminated (L11 L11^T = F11,
+    L21 = F21 L11^-T) and the Schur complement F22 - L21 L21^T goes to its parent. The order
+    must be an elimination order of N's graph: a node's rows meet only its descendants' and
+    ancestors' (a separator parts the two halves). The work is dense BLAS-3 on the fronts (the
+    largest is the first separator's, ~5 x 3 sqrt(N) rows) and only L is stored."""
 
     def __init__(self, normal, tree, shift=0.0):
         n = normal.shape[0]
@@ -422,18 +423,16 @@ class _MultifrontalCholesky:
         local = np.full(n, -1, dtype=np.int64)
         self.nodes, updates, start = [], {}, 0
         for size, children in tree:
-            own = np.arange(start * per, (start + size) * per)
+            lo, hi = start * per, (start + size) * per
             start += size
-            lo, hi = own[0] if own.size else 0, (own[-1] + 1) if own.size else 0
-            cells = slice(normal.indptr[lo], normal.indptr[hi]) if own.size else slice(0, 0)
+            cells = slice(normal.indptr[lo], normal.indptr[hi])
             columns, values = normal.indices[cells], normal.data[cells]
-            rows = np.repeat(np.arange(own.size), np.diff(normal.indptr[lo:hi + 1])) if own.size else columns
-            keep = columns >= lo  # earlier columns came with the descendants' fronts
+            rows = np.repeat(np.arange(hi - lo), np.diff(normal.indptr[lo:hi + 1]))
+            keep = columns >= lo  # the entries of earlier columns came with the descendants' fronts
             rows, columns, values = rows[keep], columns[keep], values[keep]
-            pieces = [columns[columns >= hi]] + [updates[c][0] for c in children]
-            border = np.unique(np.concatenate(pieces)) if pieces else np.zeros(0, dtype=np.int64)
-            border = border[border >= hi] if own.size else border
-            index = np.concatenate((own, border))
+            border = np.unique(np.concatenate([columns[columns >= hi]] + [updates[c][0] for c in children]))
+            border = border[border >= hi]
+            index = np.concatenate((np.arange(lo, hi), border))
             local[index] = np.arange(index.size)
             front = np.zeros((index.size, index.size))
             front[rows, local[columns]] = values
@@ -442,11 +441,10 @@ class _MultifrontalCholesky:
                 child_index, child_update = updates.pop(c)
                 at = local[child_index]
                 front[np.ix_(at, at)] += child_update
-            m = own.size
+            m = hi - lo
             front[np.arange(m), np.arange(m)] += shift
-            l11 = sla.cholesky(front[:m, :m], lower=True, check_finite=False) if m else np.zeros((0, 0))
-            l21 = (sla.solve_triangular(l11, front[m:, :m].T, lower=True, check_finite=False).T
-                   if m else np.zeros((border.size, 0)))
+            l11 = sla.cholesky(front[:m, :m], lower=True, check_finite=False)
+            l21 = sla.solve_triangular(l11, front[m:, :m].T, lower=True, check_finite=False).T
             updates[len(self.nodes)] = (border, front[m:, m:] - l21 @ l21.T)
             self.nodes.append((lo, hi, border, l11, l21))
             local[index] = -1

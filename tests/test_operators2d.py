@@ -88,6 +88,35 @@ def test_the_dissection_order_is_a_permutation_that_reduces_the_fill():
     assert fill["dissection"] <= 0.9 * fill["index"] and fill["dissection"] <= 0.7 * fill["colamd"]
 
 
+def arrowhead(rng, blocks, separator):
+    """A random SPD matrix whose diagonal blocks are coupled only through the last rows."""
+    n = sum(blocks) + separator
+    pattern = np.zeros((n, n), dtype=bool)
+    start = 0
+    for size in blocks:
+        pattern[start:start + size, start:start + size] = True
+        pattern[start:start + size, n - separator:] = True
+        start += size
+    pattern[n - separator:, n - separator:] = True
+    pattern |= pattern.T
+    a = np.where(pattern, rng.standard_normal((n, n)), 0.0)
+    return np.where(pattern, (a + a.T) / 2, 0.0) + n * np.eye(n)  # diagonally dominant: SPD
+
+
+@pytest.mark.parametrize("blocks, separator, per", [((6, 4), 2, 1), ((6, 4), 0, 1), ((4, 6), 2, 2)],
+                         ids=["separated", "disconnected", "two-rows-per-particle"])
+def test_the_multifrontal_cholesky_solves_as_a_dense_solve(blocks, separator, per):
+    """Two leaves and their separator (empty: two disconnected blocks): solve(r) is N^-1 r to
+    1e-13, shift included."""
+    rng = np.random.default_rng(1)
+    normal = arrowhead(rng, [b * per for b in blocks], separator * per)
+    tree = [(blocks[0], ()), (blocks[1], ()), (separator, (0, 1))]
+    factor = operators._MultifrontalCholesky(sp.csc_matrix(normal), tree, shift=0.5)
+    r = rng.standard_normal(normal.shape[0])
+    exact = np.linalg.solve(normal + 0.5 * np.eye(normal.shape[0]), r)
+    assert np.abs(factor.solve(r) - exact).max() <= 1e-13 * np.abs(exact).max()
+
+
 def test_conjugate_gradients_solve_a_system_stationary_refinement_cannot():
     """On a nearly singular system (eigenvalues 1, 1e-15 and 1e-16 against the shift 1e-14)
     stationary refinement gains a factor ~1.1 per step on the small ones; conjugate gradients
