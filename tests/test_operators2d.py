@@ -8,7 +8,10 @@ the 10^4-particle builds are ``slow``."""
 
 from __future__ import annotations
 
-import time
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,18 +149,31 @@ def test_a_factorisation_out_of_memory_is_one_clear_error(monkeypatch):
 
 # -- at scale (slow) ---------------------------------------------------------------------------
 
+BUILD = """
+import sys, time
+sys.path.insert(0, {tests!r})
+from test_operators2d import measured, set_up
+ghosted, raw, real = set_up(100, {layout!r}, {jitter!r})
+start = time.process_time()
+values = measured(ghosted, raw, real)
+print(time.process_time() - start, *values)
+"""
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("layout, jitter, limit", [("square", 0.0, 30.0), ("square", 0.3, 90.0)],
+@pytest.mark.parametrize("layout, jitter, limit", [("square", 0.0, 20.0), ("square", 0.3, 60.0)],
                          ids=["lattice", "jittered-30%"])
 def test_ten_thousand_2d_particles_build_in_seconds(layout, jitter, limit):
     """10^4 particles (100 x 100, walls, cubic spline, h = 1.5 dx): closure and consistency to
-    1e-14 (measured 4e-16 and 2e-15), faces positive, built in at most ``limit`` s of process
-    CPU (measured on the shared machine: 6 s and 23 s; 191 s for the jittered set with the
-    COLAMD-ordered LU and stationary refinement, which stalled at a closure defect of 4e-9)."""
-    ghosted, raw, real = set_up(100, layout, jitter)
-    start = time.process_time()
-    closure, consistency, antisymmetry, smallest, dropped = measured(ghosted, raw, real)
-    seconds = time.process_time() - start
+    1e-14 (measured 3e-16 and 2e-15), faces positive, built in at most ``limit`` s of process
+    CPU (measured on the shared machine: 4.0 s and 11.7 s; 191 s for the jittered set with
+    the COLAMD-ordered LU and stationary refinement, which stalled at a closure defect of
+    4e-9). In a process with one BLAS thread: the CPU time of a second thread that waits on
+    a busy machine is counted too (27 s instead of 4 s for the lattice)."""
+    script = BUILD.format(tests=str(Path(__file__).parent), layout=layout, jitter=jitter)
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    out = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True).stdout
+    seconds, closure, consistency, antisymmetry, smallest, dropped = map(float, out.split())
     print(f"\nconsistent operator, 10^4 2D particles ({layout}, jitter {jitter}): {seconds:.1f} s CPU, "
           f"closure {closure:.1e}, consistency {consistency:.1e}")
     assert closure <= 1e-14 and consistency <= 1e-14 and antisymmetry <= 1e-15 and dropped <= 1e-3
