@@ -1,10 +1,10 @@
 """The consistent operator's solver in two dimensions (plugins/operators.py; docs/numerics.md
 section 16, "The solver in two dimensions"): the constraint rows in nested-dissection order,
-the shifted normal matrix factorised with diagonal pivots, the residual brought to round-off
-by preconditioned conjugate gradients.
+the shifted normal matrix factorised by a multifrontal Cholesky on the dissection tree, the
+residual brought to round-off by conjugate gradients preconditioned by it.
 
-The default tests use sets of 576-1024 particles (under a second each, nothing compiled);
-the 10^4-particle builds are ``slow``."""
+The default tests use sets of 24-32 particles along a side of the unit square (about a
+second each, nothing compiled); the 10^4-particle builds are ``slow``."""
 
 from __future__ import annotations
 
