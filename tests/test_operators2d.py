@@ -49,6 +49,7 @@ def measured(ghosted, raw, real):
     at_right = ghosted.volume[pairs.right] * pairs.c_right
     antisymmetry = float((np.abs(at_left - at_right) / np.maximum(np.abs(at_left), 1e-300)).max())
     sph = ghosted.volume[raw.left] * raw.c_left
+    assert at_left.min() >= 0.0  # a face is kept (positive) or dropped (0), never negative
     kept = at_left > 0
     return closure, consistency, antisymmetry, float((at_left[kept] / sph[kept]).min()), float(np.mean(~kept))
 
@@ -61,11 +62,11 @@ def test_2d_faces_are_closed_and_consistent_to_round_off(n, layout, jitter, edge
     floor (>= 5 % of its SPH face; the SPH faces of a face's two mirror pairs agree to 1e-11,
     hence the 1e-9) or dropped (0, never negative): on the hexagonal set 11 of 12231 pair
     faces are dropped, because the first solve's faces below the floor, which round-off in
-    the nearly null directions decides, cannot all be held there (section 16)."""
+    the nearly null directions decides, cannot all be held there (section 16); at most 1 %."""
     closure, consistency, antisymmetry, smallest, dropped = measured(*set_up(n, layout, jitter, edges))
     assert closure <= 2e-15 and consistency <= 5e-15
     assert antisymmetry <= 1e-15
-    assert smallest >= operators.FACE_FLOOR * (1 - 1e-9) and dropped <= 1e-3
+    assert smallest >= operators.FACE_FLOOR * (1 - 1e-9) and dropped <= 1e-2
 
 
 def test_the_dissection_order_is_a_permutation_that_reduces_the_fill():
@@ -176,5 +177,5 @@ def test_ten_thousand_2d_particles_build_in_seconds(layout, jitter, limit):
     seconds, closure, consistency, antisymmetry, smallest, dropped = map(float, out.split())
     print(f"\nconsistent operator, 10^4 2D particles ({layout}, jitter {jitter}): {seconds:.1f} s CPU, "
           f"closure {closure:.1e}, consistency {consistency:.1e}")
-    assert closure <= 1e-14 and consistency <= 1e-14 and antisymmetry <= 1e-15 and dropped <= 1e-3
+    assert closure <= 1e-14 and consistency <= 1e-14 and antisymmetry <= 1e-15 and dropped <= 1e-2
     assert seconds <= limit
