@@ -155,13 +155,15 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed, tree=None):
     Each attempt runs only if the previous ones missed TOLERANCE; the RETRY_SHIFT ones serve the
     nearly redundant constraints (Gaussian at h = dx, ±30 %: eigenvalues of M M^T down to 1e-18
     of the largest) whose refinement under SHIFT converges too slowly. A system that is exactly
-    singular without the shift (redundant constraints) skips them."""
+    singular without the shift (redundant constraints) skips them. The two floors share the
+    matrix, so each shift's factorisation is made once (2D: a minute at 10^5 particles)."""
     floors = (FACE_FLOOR, 0.0) if fixed.any() else (FACE_FLOOR,)
     best = (None, np.inf)
+    solvers = {}
     for shift in (SHIFT, RETRY_SHIFT):
         for floor in floors:
             try:
-                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree)
+                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree, solvers)
             except RuntimeError:  # SuperLU: "Factor is exactly singular"
                 continue
             if residual <= TOLERANCE:
@@ -171,7 +173,7 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed, tree=None):
     return best
 
 
-def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None):
+def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None, solvers=None):
     """The least-norm solution in y = (c - c0) / scale of the free faces, the fixed ones at
     floor * c0, and the largest constraint residual.
 
@@ -180,13 +182,17 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None):
     (a lattice with nearest neighbours is exactly consistent, with redundant equations)
     factorisable. M M^T has eigenvalues down to 1e-16 of the largest on jittered sets (near-redundancy: the
     discrete divergence theorem, sum_i (2 x_i closure_i + w_i consistency_i) involves only
-    boundary faces), so the faces are the least-norm ones only to what refinement reaches."""
+    boundary faces), so the faces are the least-norm ones only to what refinement reaches.
+    ``solvers`` keeps the factorisation of each shift for the next call on the same faces."""
     free_index, fixed_index = np.nonzero(~fixed)[0], np.nonzero(fixed)[0]
     scaled = _scale_columns(matrix, scale)
     free = scaled[:, free_index]
     y_fixed = (floor - 1.0) * c0[fixed_index] / scale[fixed_index]
     start = rhs - matrix @ c0 - scaled[:, fixed_index] @ y_fixed
-    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, tree=tree)
+    solvers = {} if solvers is None else solvers
+    if shift not in solvers:
+        solvers[shift] = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, tree=tree)
+    solve = solvers[shift]
     if tree is not None:
         y, size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size))
     else:

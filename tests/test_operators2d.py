@@ -137,6 +137,31 @@ def test_conjugate_gradients_solve_a_system_stationary_refinement_cannot():
     assert stalled > 1e3 * operators.ROUND_OFF
 
 
+def test_each_matrix_is_factorised_once(monkeypatch):
+    """The solves with the fixed faces at the floor and dropped share one factorisation per
+    shift (2D: a minute each at 10^5 particles). With no residual accepted every attempt runs:
+    as many factorisations as distinct (fixed faces, shift), and one clear error."""
+    ghosted, raw, _ = set_up(16, "square", 0.3)
+    made, systems = [], set()
+    least_norm, normal_solver = operators._least_norm, operators._normal_solver
+
+    def recording_least_norm(matrix, rhs, c0, scale, fixed, floor, shift, *rest):
+        systems.add((fixed.tobytes(), shift))
+        return least_norm(matrix, rhs, c0, scale, fixed, floor, shift, *rest)
+
+    def counting_normal_solver(*args, **kwargs):
+        made.append(1)
+        return normal_solver(*args, **kwargs)
+
+    monkeypatch.setattr(operators, "_least_norm", recording_least_norm)
+    monkeypatch.setattr(operators, "_normal_solver", counting_normal_solver)
+    monkeypatch.setattr(operators, "TOLERANCE", -1.0)
+    monkeypatch.setattr(operators, "MAX_CLIPS", 2)  # two rounds: without and with fixed faces
+    with pytest.raises(ConfigError, match="operator consistent: "):
+        apply_operator(CONSISTENT, raw, ghosted, periodic=False)
+    assert len(systems) >= 4 and len(made) == len(systems)
+
+
 def test_a_factorisation_out_of_memory_is_one_clear_error(monkeypatch):
     def out_of_memory(*args, **kwargs):
         raise MemoryError("Unable to allocate 7.5 GiB for an array")  # a front that does not fit
