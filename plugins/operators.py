@@ -303,18 +303,19 @@ def _normal_solver(normal, shift, banded=True, tree=None):
 
     ``tree``: the rows are in the nested-dissection order of that tree (2D,
     ``_dissection_order``), which no band suits. The shifted N is symmetric positive definite:
-    it is factorised by the multifrontal Cholesky on the tree. If round-off makes a pivot
-    non-positive (a nearly singular N), SuperLU factorises it instead, in the same order with
-    diagonal pivots, or with COLAMD and partial pivoting if a pivot is exactly zero. A set
-    whose factor does not fit in memory is one ConfigError."""
+    from MULTIFRONTAL_ROWS rows on it is factorised by the multifrontal Cholesky on the tree;
+    below, or if round-off makes a pivot non-positive (a nearly singular N), by SuperLU in the
+    same order with diagonal pivots, or with COLAMD and partial pivoting if a pivot is exactly
+    zero. A set whose factor does not fit in memory is one ConfigError."""
     n = normal.shape[0]
     shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
     if tree is not None:
         try:
-            try:
-                return _MultifrontalCholesky(normal, tree, shift).solve
-            except sla.LinAlgError:  # "not positive definite"
-                pass
+            if n >= MULTIFRONTAL_ROWS:
+                try:
+                    return _MultifrontalCholesky(normal, tree, shift).solve
+                except sla.LinAlgError:  # "not positive definite"
+                    pass
             shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
             try:
                 return spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0,
@@ -349,6 +350,12 @@ def _normal_solver(normal, shift, banded=True, tree=None):
     return spla.splu(shifted, permc_spec="COLAMD").solve
 
 
+#: Rows (5 per 2D particle) from which the multifrontal Cholesky factorises the 2D normal
+#: matrix, SuperLU below. Measured (one BLAS thread, ±30 %): 0.6 s against 0.85 s at 2500
+#: particles, 3.5-4.8 s against 8-9 s at 10^4, and SuperLU ran out of memory at 10^5; below,
+#: the many small LAPACK calls of the fronts cost more than SuperLU when BLAS threads wait
+#: on a busy machine (2-10x slower there with 2 threads).
+MULTIFRONTAL_ROWS = 25_000
 #: Particles of a nested-dissection leaf (ordered as they come): 64 particles' 320 rows make
 #: a front large enough for dense BLAS-3 and small enough to waste little on the leaf's zeros.
 DISSECTION_LEAF = 64

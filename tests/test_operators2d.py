@@ -54,11 +54,13 @@ def measured(ghosted, raw, real):
     return closure, consistency, antisymmetry, float((at_left[kept] / sph[kept]).min()), float(np.mean(~kept))
 
 
-@pytest.mark.parametrize("n, layout, jitter, edges", [(32, "square", 0.3, WALLS), (24, "hexagonal", 0.2, MIXED)],
-                         ids=["square-30%-walls", "hexagonal-20%-mixed"])
+@pytest.mark.parametrize("n, layout, jitter, edges", [
+    (20, "square", 0.3, WALLS),
+    pytest.param(24, "hexagonal", 0.2, MIXED, marks=pytest.mark.slow),  # default-suite budget
+], ids=["square-30%-walls", "hexagonal-20%-mixed"])
 def test_2d_faces_are_closed_and_consistent_to_round_off(n, layout, jitter, edges):
-    """Closure and consistency to round-off (2e-15 relative; measured 3e-16 and 2e-15 where
-    stationary refinement left 4e-14), one face per pair (1e-15), every face kept at the
+    """Closure and consistency to round-off (2e-15 relative; measured 2e-16 on the square set,
+    where stationary refinement leaves 2.4e-14), one face per pair (1e-15), every face kept at the
     floor (>= 5 % of its SPH face; the SPH faces of a face's two mirror pairs agree to 1e-11,
     hence the 1e-9) or dropped (0, never negative): on the hexagonal set 11 of 12231 pair
     faces are dropped, because the first solve's faces below the floor, which round-off in
@@ -67,6 +69,15 @@ def test_2d_faces_are_closed_and_consistent_to_round_off(n, layout, jitter, edge
     assert closure <= 2e-15 and consistency <= 5e-15
     assert antisymmetry <= 1e-15
     assert smallest >= operators.FACE_FLOOR * (1 - 1e-9) and dropped <= 1e-2
+
+
+def test_the_multifrontal_factor_gives_faces_closed_and_consistent_to_round_off(monkeypatch):
+    """The multifrontal Cholesky (used from 5000 particles on) on a small set: the same
+    round-off defects, faces at the floor or above."""
+    monkeypatch.setattr(operators, "MULTIFRONTAL_ROWS", 0)
+    closure, consistency, antisymmetry, smallest, dropped = measured(*set_up(12, "square", 0.3))
+    assert closure <= 2e-15 and consistency <= 5e-15 and antisymmetry <= 1e-15
+    assert smallest >= operators.FACE_FLOOR * (1 - 1e-9) and dropped == 0.0
 
 
 def test_the_dissection_order_is_a_permutation_that_reduces_the_fill():
@@ -141,7 +152,7 @@ def test_each_matrix_is_factorised_once(monkeypatch):
     """The solves with the fixed faces at the floor and dropped share one factorisation per
     shift (2D: a minute each at 10^5 particles). With no residual accepted every attempt runs:
     as many factorisations as distinct (fixed faces, shift), and one clear error."""
-    ghosted, raw, _ = set_up(16, "square", 0.3)
+    ghosted, raw, _ = set_up(10, "square", 0.3)  # 3 faces fall below the floor
     made, systems = [], set()
     least_norm, normal_solver = operators._least_norm, operators._normal_solver
 
@@ -167,6 +178,7 @@ def test_a_factorisation_out_of_memory_is_one_clear_error(monkeypatch):
         raise MemoryError("Unable to allocate 7.5 GiB for an array")  # a front that does not fit
 
     ghosted, raw, _ = set_up(8)
+    monkeypatch.setattr(operators, "MULTIFRONTAL_ROWS", 0)
     monkeypatch.setattr(operators, "_MultifrontalCholesky", out_of_memory)
     with pytest.raises(ConfigError, match=r"operator consistent: the sparse factorisation of the 2D constraints "
                                           r"\(\d+ rows\) ran out of memory .*use fewer particles"):
