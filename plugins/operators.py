@@ -72,15 +72,19 @@ def consistent_operator(positions, volume, geometry, c_left, c_right, constraine
     constrained (they are never used, and their supports are cut off)."""
     first = np.unique(face, return_index=True)[1]
     c0 = volume[geometry.left[first]] * c_left[first]
-    matrix, rhs = _constraints(volume, geometry, face, first.size, constrained)
-    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first)
+    # 1D: rows in particle order (a banded normal matrix); 2D: in nested-dissection order.
+    order, tree = _dissection_order(positions, geometry, face, constrained) if geometry.dimension > 1 else (None, None)
+    matrix, rhs = _constraints(volume, geometry, face, first.size, constrained, order)
+    c = _positive_least_norm(matrix, rhs, c0, positions, geometry, first, tree)
     faces = c[face]
     return faces / volume[geometry.left], faces / volume[geometry.right]
 
 
-def _constraints(volume, geometry, face, n_faces, constrained):
+def _constraints(volume, geometry, face, n_faces, constrained, order=None):
     """The linear constraints A c = b on the faces: closure (d rows) and consistency
-    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together.
+    (d(d+1)/2 rows, divided by w_i) per constrained particle, a particle's rows together,
+    the particles in index order or, given ``order`` (the constrained particles' ranks in
+    ``_dissection_order``), in that order.
 
     A is assembled once, in CSC (a face per column, so the free faces are a cheap column
     slice), from one COO triple converted once: every pair writes its d + d(d+1)/2 entries at
@@ -92,7 +96,10 @@ def _constraints(volume, geometry, face, n_faces, constrained):
     n_rows = int(constrained.sum()) * per
     index = np.int32 if max(n_rows, n_faces) < 2 ** 31 else np.int64
     row_of = np.full(volume.size, -1, dtype=index)
-    row_of[constrained] = np.arange(0, n_rows, per, dtype=index)
+    if order is None:
+        row_of[constrained] = np.arange(0, n_rows, per, dtype=index)
+    else:
+        row_of[np.nonzero(constrained)[0][order]] = np.arange(0, n_rows, per, dtype=index)
     normal = geometry.normal
     rows, cols, vals = [], [], []
     for end, sign in ((geometry.left, 1.0), (geometry.right, -1.0)):
@@ -115,7 +122,7 @@ def _constraints(volume, geometry, face, n_faces, constrained):
     return matrix, rhs
 
 
-def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
+def _positive_least_norm(matrix, rhs, c0, positions, geometry, first, tree=None):
     """min ||(c - c0) / s|| subject to A c = b and c >= FACE_FLOOR c0 (clip and solve again).
 
     s = max(c0, WEIGHT_FLOOR max c0): a face at the support's edge (c0 -> 0) would otherwise
@@ -125,7 +132,7 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
     scale = np.maximum(c0, WEIGHT_FLOOR * c0.max())
     fixed = np.zeros(c0.size, dtype=bool)
     for _ in range(MAX_CLIPS):
-        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed)
+        c, residual = _solve_with_fixed(matrix, rhs, c0, scale, fixed, tree)
         low = ~fixed & (c < FACE_FLOOR * c0)
         if not low.any():
             if residual > TOLERANCE:
@@ -142,19 +149,21 @@ def _positive_least_norm(matrix, rhs, c0, positions, geometry, first):
                       f"(face of {_where(positions, geometry, first[p])}); increase h_ratio")
 
 
-def _solve_with_fixed(matrix, rhs, c0, scale, fixed):
+def _solve_with_fixed(matrix, rhs, c0, scale, fixed, tree=None):
     """The least-norm faces with the fixed ones at the floor, else dropped (0), and the residual.
 
     Each attempt runs only if the previous ones missed TOLERANCE; the RETRY_SHIFT ones serve the
     nearly redundant constraints (Gaussian at h = dx, ±30 %: eigenvalues of M M^T down to 1e-18
     of the largest) whose refinement under SHIFT converges too slowly. A system that is exactly
-    singular without the shift (redundant constraints) skips them."""
+    singular without the shift (redundant constraints) skips them. The two floors share the
+    matrix, so each shift's factorisation is made once (2D: a minute at 10^5 particles)."""
     floors = (FACE_FLOOR, 0.0) if fixed.any() else (FACE_FLOOR,)
     best = (None, np.inf)
+    solvers = {}
     for shift in (SHIFT, RETRY_SHIFT):
         for floor in floors:
             try:
-                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift)
+                c, residual = _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree, solvers)
             except RuntimeError:  # SuperLU: "Factor is exactly singular"
                 continue
             if residual <= TOLERANCE:
@@ -164,7 +173,7 @@ def _solve_with_fixed(matrix, rhs, c0, scale, fixed):
     return best
 
 
-def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift):
+def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None, solvers=None):
     """The least-norm solution in y = (c - c0) / scale of the free faces, the fixed ones at
     floor * c0, and the largest constraint residual.
 
@@ -173,14 +182,21 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift):
     (a lattice with nearest neighbours is exactly consistent, with redundant equations)
     factorisable. M M^T has eigenvalues down to 1e-16 of the largest on jittered sets (near-redundancy: the
     discrete divergence theorem, sum_i (2 x_i closure_i + w_i consistency_i) involves only
-    boundary faces), so the faces are the least-norm ones only to what refinement reaches."""
+    boundary faces), so the faces are the least-norm ones only to what refinement reaches.
+    ``solvers`` keeps the factorisation of each shift for the next call on the same faces."""
     free_index, fixed_index = np.nonzero(~fixed)[0], np.nonzero(fixed)[0]
     scaled = _scale_columns(matrix, scale)
     free = scaled[:, free_index]
     y_fixed = (floor - 1.0) * c0[fixed_index] / scale[fixed_index]
     start = rhs - matrix @ c0 - scaled[:, fixed_index] @ y_fixed
-    solve = _normal_solver(free @ free.T, shift, banded=shift == SHIFT)
-    y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
+    solvers = {} if solvers is None else solvers
+    if shift not in solvers:
+        solvers[shift] = _normal_solver(free @ free.T, shift, banded=shift == SHIFT, tree=tree)
+    solve = solvers[shift]
+    if tree is not None:
+        y, size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size))
+    else:
+        y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
     c = c0.copy()
     c[fixed_index] = floor * c0[fixed_index]
     c[free_index] += scale[free_index] * y
@@ -219,7 +235,62 @@ def _refine(free, start, solve, y, patience=0):
     return (y, size) if not patience or size < best else (best_y, best)
 
 
-def _normal_solver(normal, shift, banded=True):
+#: Conjugate-gradient steps of one correction (2D), and corrections (each from the residual
+#: recomputed from y). Measured, ±30 % jitter, cubic spline, h = 1.5 dx: the residual reaches
+#: 5e-13 in 17 steps at 10^4 particles (where stationary refinement stalls at 1e-9).
+CG_STEPS = 100
+CORRECTIONS = 5
+
+
+def _refine_by_gradients(free, start, solve, y):
+    """M y = start from y by conjugate gradients on M M^T preconditioned by ``solve`` (the
+    shifted factorisation), corrected from the residual recomputed from y until it is
+    round-off (ROUND_OFF), stops falling by 10 %, or CORRECTIONS corrections. Returns y and
+    its largest residual.
+
+    Stationary refinement y <- y + M^T (N + delta)^-1 (r - M y) reduces the component of an
+    eigenvalue lambda of N = M M^T only by delta / (lambda + delta) per step: in 2D many
+    eigenvalues lie below delta (the near-redundancy of section 16 of docs/numerics.md grows
+    with the set) and it stalls at 1e-9. The preconditioned matrix (N + delta)^-1 N has its
+    eigenvalues lambda / (lambda + delta) in (0, 1], all near 1 but those few, and conjugate
+    gradients remove one outlier per step or so. y is accumulated directly (y = M^T lambda),
+    so the recomputed residual is the round-off of M y, not of M M^T lambda with a large lambda."""
+    best, best_y = np.inf, y
+    for _ in range(CORRECTIONS):
+        residual = start - free @ y
+        size = float(np.abs(residual).max())
+        if size <= ROUND_OFF or size > 0.9 * best:
+            return (y, size) if size <= best else (best_y, best)
+        best, best_y = size, y
+        y = y + _conjugate_gradients(free, residual, solve)
+    size = float(np.abs(start - free @ y).max())
+    return (y, size) if size <= best else (best_y, best)
+
+
+def _conjugate_gradients(free, residual, solve):
+    """dy = M^T lambda with M M^T lambda = residual, by preconditioned conjugate gradients:
+    CG_STEPS steps at most, or until the recursive residual is a tenth of ROUND_OFF."""
+    dy = np.zeros(free.shape[1])
+    z = solve(residual)
+    direction, rz = z, float(residual @ z)
+    for _ in range(CG_STEPS):
+        step = free.T @ direction
+        image = free @ step
+        curvature = float(direction @ image)
+        if not curvature > 0.0:  # converged to round-off: nothing left to descend
+            break
+        alpha = rz / curvature
+        dy += alpha * step
+        residual = residual - alpha * image
+        if np.abs(residual).max() <= 0.1 * ROUND_OFF:
+            break
+        z = solve(residual)
+        rz, previous = float(residual @ z), rz
+        direction = z + (rz / previous) * direction
+    return dy
+
+
+def _normal_solver(normal, shift, banded=True, tree=None):
     """solve(r) = (N + shift max diag(N) I)^-1 r for the symmetric normal matrix N.
 
     With rows ordered by particle, N is banded in 1D (a particle's rows meet only those of the
@@ -228,9 +299,33 @@ def _normal_solver(normal, shift, banded=True):
     across the ends couple the first and last particles) and factorisations that are not
     positive to round-off take the sparse LU (SuperLU, COLAMD ordering), and so does a nearly
     unshifted system (``banded=False``): with eigenvalues near 1e-18 of the largest, refinement
-    with the sparse LU converged in 5 steps where the banded Cholesky took 28."""
+    with the sparse LU converged in 5 steps where the banded Cholesky took 28.
+
+    ``tree``: the rows are in the nested-dissection order of that tree (2D,
+    ``_dissection_order``), which no band suits. The shifted N is symmetric positive definite:
+    from MULTIFRONTAL_ROWS rows on it is factorised by the multifrontal Cholesky on the tree;
+    below, or if round-off makes a pivot non-positive (a nearly singular N), by SuperLU in the
+    same order with diagonal pivots, or with COLAMD and partial pivoting if a pivot is exactly
+    zero. A set whose factor does not fit in memory is one ConfigError."""
     n = normal.shape[0]
     shift = shift * max(float(normal.diagonal().max(initial=0.0)), 1e-300)
+    if tree is not None:
+        try:
+            if n >= MULTIFRONTAL_ROWS:
+                try:
+                    return _MultifrontalCholesky(normal, tree, shift).solve
+                except sla.LinAlgError:  # "not positive definite"
+                    pass
+            shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
+            try:
+                return spla.splu(shifted, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                                 options=dict(SymmetricMode=True)).solve
+            except RuntimeError:  # "Factor is exactly singular"
+                return spla.splu(shifted, permc_spec="COLAMD").solve
+        except (MemoryError, SystemError) as exc:  # SuperLU: "Can't expand MemType", then SystemError
+            raise ConfigError(f"operator consistent: the sparse factorisation of the 2D constraints ({n} rows) ran "
+                              f"out of memory ({type(exc).__name__}); use fewer particles, or operator = 'sph' "
+                              "or 'renormalised'") from None
     # N is symmetric: its CSC arrays are its CSR arrays, whichever format the product returned.
     column = normal.indices
     if (2 * MAX_BAND + 1) * n >= 2 ** 31:
@@ -253,6 +348,131 @@ def _normal_solver(normal, shift, banded=True):
             return lambda r: sla.cho_solve_banded((factor, False), r, check_finite=False)
     shifted = (normal + shift * sp.identity(n, format="csr")).tocsc()
     return spla.splu(shifted, permc_spec="COLAMD").solve
+
+
+#: Rows (5 per 2D particle) from which the multifrontal Cholesky factorises the 2D normal
+#: matrix, SuperLU below. Measured (one BLAS thread, ±30 %): 0.6 s against 0.85 s at 2500
+#: particles, 3.5-4.8 s against 8-9 s at 10^4, and SuperLU ran out of memory at 10^5; below,
+#: the many small LAPACK calls of the fronts cost more than SuperLU when BLAS threads wait
+#: on a busy machine (2-10x slower there with 2 threads).
+MULTIFRONTAL_ROWS = 25_000
+#: Particles of a nested-dissection leaf (ordered as they come): 64 particles' 320 rows make
+#: a front large enough for dense BLAS-3 and small enough to waste little on the leaf's zeros.
+DISSECTION_LEAF = 64
+
+
+def _dissection_order(positions, geometry, face, constrained):
+    """The constrained particles (their ranks among them) in nested-dissection order, and the
+    dissection tree: (order, tree), tree a list of (particles, children) in post-order, whose
+    particles are consecutive in ``order`` in that sequence.
+
+    Rows of two particles meet in the normal matrix M M^T when a face has both as constrained
+    ends (a pair, or the two mirror pairs of one face at a wall), so its graph is the particle
+    graph G = B B^T, B the particle-face incidence. Recursive coordinate bisection: split a
+    part at the median of its longer side; the particles of the first half with a neighbour
+    in the second are the separator, numbered after both halves (George 1973, "Nested
+    dissection of a regular finite element mesh"). Eliminating the halves first confines
+    their fill to themselves and the separator: O(n log n) fill and O(n^1.5) work on a 2D
+    graph, against the band's O(n^2). Periodic sets have longer separators (the faces across
+    the ends), never a wrong order: any order factorises the same matrix."""
+    real = np.nonzero(constrained)[0]
+    rank = np.full(constrained.size, -1, dtype=np.int64)
+    rank[real] = np.arange(real.size)
+    ends = [], []
+    for end in (geometry.left, geometry.right):
+        use = rank[end] >= 0
+        ends[0].append(rank[end[use]])
+        ends[1].append(face[use])
+    particle, column = np.concatenate(ends[0]), np.concatenate(ends[1])
+    incidence = sp.csr_matrix((np.ones(particle.size), (particle, column)),
+                              shape=(real.size, int(face.max(initial=-1)) + 1))
+    graph = (incidence @ incidence.T).tocsr()
+    points = np.asarray(positions).reshape(constrained.size, -1)[real]
+    order, tree = [], []
+    _dissect(np.arange(real.size), points, graph, order, tree)
+    return np.concatenate(order), tree
+
+
+def _dissect(part, points, graph, order, tree) -> int:
+    """Dissect ``part``: its particles appended to ``order`` (halves, then separator), its
+    nodes to ``tree`` in post-order; returns the index of its node."""
+    if part.size <= DISSECTION_LEAF:
+        order.append(part)
+        tree.append((part.size, ()))
+        return len(tree) - 1
+    axis = int(np.argmax(np.ptp(points[part], axis=0)))
+    sorted_part = part[np.argsort(points[part, axis], kind="stable")]
+    first, second = sorted_part[:part.size // 2], sorted_part[part.size // 2:]
+    in_second = np.zeros(points.shape[0], dtype=bool)
+    in_second[second] = True
+    rows = graph[first]
+    touches = np.zeros(first.size, dtype=bool)
+    np.logical_or.at(touches, np.repeat(np.arange(first.size), np.diff(rows.indptr)), in_second[rows.indices])
+    children = (_dissect(first[~touches], points, graph, order, tree), _dissect(second, points, graph, order, tree))
+    order.append(first[touches])
+    tree.append((int(touches.sum()), children))
+    return len(tree) - 1
+
+
+class _MultifrontalCholesky:
+    """N + shift I = L L^T for a symmetric positive definite N whose rows are in the order of
+    ``tree`` (``_dissection_order``: its nodes in post-order, each with its number of
+    particles, the same number of rows per particle, and its children): a multifrontal
+    Cholesky factorisation with dense fronts (LAPACK), and its solve (Duff & Reid 1983).
+
+    Each node, after its children, assembles a dense front on its own rows and its border
+    (the later rows that its own rows or its children's updates reach): N's entries in its own
+    rows, plus its children's update matrices. Its own rows are eliminated (L11 L11^T = F11,
+    L21 = F21 L11^-T) and the Schur complement F22 - L21 L21^T goes to its parent. The order
+    must be an elimination order of N's graph: a node's rows meet only its descendants' and
+    ancestors' (a separator parts the two halves). The work is dense BLAS-3 on the fronts (the
+    largest is the first separator's, ~5 x 3 sqrt(N) rows) and only L is stored."""
+
+    def __init__(self, normal, tree, shift=0.0):
+        n = normal.shape[0]
+        per = n // sum(size for size, _ in tree)
+        # N is symmetric: its CSC arrays are its CSR arrays.
+        normal = sp.csr_matrix((normal.data, normal.indices, normal.indptr), shape=normal.shape)
+        local = np.full(n, -1, dtype=np.int64)
+        self.nodes, updates, start = [], {}, 0
+        for size, children in tree:
+            lo, hi = start * per, (start + size) * per
+            start += size
+            cells = slice(normal.indptr[lo], normal.indptr[hi])
+            columns, values = normal.indices[cells], normal.data[cells]
+            rows = np.repeat(np.arange(hi - lo), np.diff(normal.indptr[lo:hi + 1]))
+            keep = columns >= lo  # the entries of earlier columns came with the descendants' fronts
+            rows, columns, values = rows[keep], columns[keep], values[keep]
+            border = np.unique(np.concatenate([columns[columns >= hi]] + [updates[c][0] for c in children]))
+            border = border[border >= hi]
+            index = np.concatenate((np.arange(lo, hi), border))
+            local[index] = np.arange(index.size)
+            front = np.zeros((index.size, index.size))
+            front[rows, local[columns]] = values
+            front[local[columns], rows] = values
+            for c in children:
+                child_index, child_update = updates.pop(c)
+                at = local[child_index]
+                front[np.ix_(at, at)] += child_update
+            m = hi - lo
+            front[np.arange(m), np.arange(m)] += shift
+            l11 = sla.cholesky(front[:m, :m], lower=True, check_finite=False)
+            l21 = sla.solve_triangular(l11, front[m:, :m].T, lower=True, check_finite=False).T
+            updates[len(self.nodes)] = (border, front[m:, m:] - l21 @ l21.T)
+            self.nodes.append((lo, hi, border, l11, l21))
+            local[index] = -1
+
+    def solve(self, r):
+        x = np.array(r, dtype=float)
+        for lo, hi, border, l11, l21 in self.nodes:
+            if hi > lo:
+                x[lo:hi] = sla.solve_triangular(l11, x[lo:hi], lower=True, check_finite=False)
+                x[border] -= l21 @ x[lo:hi]
+        for lo, hi, border, l11, l21 in reversed(self.nodes):
+            if hi > lo:
+                x[lo:hi] = sla.solve_triangular(l11, x[lo:hi] - l21.T @ x[border], lower=True, trans="T",
+                                                check_finite=False)
+        return x
 
 
 def _where(positions, geometry, p) -> str:
