@@ -131,9 +131,14 @@ def test_euler_through_the_kind_is_the_euler_loop():
 NEEDS_HALVINGS = {("thacker", "sph-wb", "ssp-rk3")}
 
 
-@pytest.mark.parametrize("scene", HARD)
-@pytest.mark.parametrize("scheme", SCHEMES)
-@pytest.mark.parametrize("integrator", SSP)
+# Every scheme and integrator on a dry (Ritter) and a wet (strong dam break) hard scene by
+# default, which compiles each of their loops; Thacker's bowl and the emerged lake with -m slow.
+POSITIVITY_CASES = [pytest.param(scene, scheme, integrator,
+                                 marks=[] if scene in ("ritter", "dam-break-strong") else [pytest.mark.slow])
+                    for integrator in SSP for scheme in SCHEMES for scene in HARD]
+
+
+@pytest.mark.parametrize("scene, scheme, integrator", POSITIVITY_CASES)
 def test_ssp_integrators_keep_depths_nonnegative(scene, scheme, integrator):
     halvings = 5 if (scene, scheme, integrator) in NEEDS_HALVINGS else 0
     r = run(RunConfig(scene=scene, scheme=scheme, n=100, cfl=0.45, integrator=integrator,

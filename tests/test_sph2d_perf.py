@@ -88,6 +88,7 @@ def test_a_threaded_2d_particle_run_fails_at_the_serial_runs_particle(registry):
 
 
 @two_threads
+@pytest.mark.slow  # sets up 10^5 particles; tests/test_threads.py checks the benchmark's rows by default
 def test_the_thread_benchmark_has_a_2d_particle_row_of_100000_particles(registry):
     """``swebench bench --threads N`` times sph-wb on 320 x 320 particles; here the rows of a
     small run of the same loop (the combination above), on one thread and on two."""
