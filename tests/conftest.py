@@ -46,3 +46,21 @@ def _writes_nothing_into_the_repository(request):
         shown = ", ".join(written[:5]) + (f" and {len(written) - 5} more" if len(written) > 5 else "")
         pytest.fail(f"{request.node.nodeid} wrote into the repository tree {ROOT}: {shown} "
                     "(write to tmp_path; pass --results/--out/--figures a temporary folder)", pytrace=False)
+
+
+#: The default suite's longest tests (20-30 s each from an empty cache: whole conformance
+#: batteries of a new plugin, the Dask scheduler's processes). pytest-xdist hands tests out in
+#: collection order, so one of these collected last would leave the other process idle while
+#: it runs: they go first (longest first is the classic rule for balancing two workers).
+LONGEST_FIRST = (
+    "tests/test_check.py::test_an_installed_package_registers_checks_and_runs",
+    "tests/test_readme.py::test_readme_flux_example_passes_the_battery",
+    "tests/test_check.py::test_every_builtin_passes_the_battery[scene-lake-island-2d]",
+    "tests/test_dask.py::test_a_lost_scheduler_stops_the_study_in_one_line_and_keeps_finished_runs",
+    "tests/test_integrators.py::test_an_integrator_plugin_file_is_used_by_the_loops",
+)
+
+
+def pytest_collection_modifyitems(items):
+    rank = {nodeid: k for k, nodeid in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid, len(rank)))  # stable: the rest keep their order
