@@ -97,3 +97,20 @@ def primitives(h, q, z, H, X, Wq, C, g, dry_tol):
         X[i] = Xi
         Wq[i] = Hi * u
         C[i] = abs(u) + math.sqrt(g * Hi)
+
+
+@njit(cache=True)
+def first_bad_chunk(chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion):
+    """A threaded particle pass's outcome from its chunks' slots, read in particle order: the
+    first bad particle (-1: none), whether it is non-finite, the clamped depths and X-bar
+    range diagnostics up to and including its chunk, as the serial pass counts them."""
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    for c in range(chunk_bad.size):
+        clamped += chunk_clamped[c]
+        outside += chunk_outside[c]
+        excursion = max(excursion, chunk_excursion[c])
+        if chunk_bad[c] >= 0:
+            return chunk_bad[c], chunk_not_finite[c], clamped, outside, excursion
+    return -1, False, clamped, outside, excursion

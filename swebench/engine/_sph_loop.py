@@ -349,16 +349,7 @@ def threaded_particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_
         chunk_clamped[c] = cl
         chunk_outside[c] = o
         chunk_excursion[c] = e
-    clamped = 0
-    outside = 0
-    excursion = 0.0
-    for c in range(n):
-        clamped += chunk_clamped[c]
-        outside += chunk_outside[c]
-        excursion = max(excursion, chunk_excursion[c])
-        if chunk_bad[c] >= 0:
-            return chunk_bad[c], chunk_not_finite[c], clamped, outside, excursion
-    return -1, False, clamped, outside, excursion
+    return first_bad_chunk(chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion)
 
 
 @njit(cache=True)
