@@ -50,7 +50,8 @@ SLOW_SCHEMES = ("fwave", "sph-fwave", "sph-fwave-bernoulli")
 # Batteries whose loops other default tests compile and run (tests/test_integrators.py,
 # tests/test_well_balanced.py): whole, with -m slow only (the 5-minute budget of the suite).
 SLOW_BATTERIES = (("integrator", "ssp-rk2"), ("integrator", "ssp-rk3"), ("average", "centred"),
-                  ("average", "pointwise"), ("source", "pointwise-fv"), ("source", "pointwise-sph"))
+                  ("average", "pointwise"), ("source", "pointwise-fv"), ("source", "pointwise-sph"),
+                  ("source", "naive-sph"))
 BATTERY_CASES = [pytest.param(kind, name, id=f"{kind}-{name}",
                               marks=[pytest.mark.slow] if (kind == "flux" and name not in FULL_BATTERY_FLUXES)
                               or (kind == "scheme" and name in SLOW_SCHEMES)

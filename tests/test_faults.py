@@ -155,7 +155,8 @@ def loop_cache_file(cache, suffix):
     return path
 
 
-@pytest.mark.parametrize("suffix", [".nbc", ".nbi"])
+# The index (.nbi) by default; the compiled data (.nbc) with -m slow (each compiles a loop twice).
+@pytest.mark.parametrize("suffix", [pytest.param(".nbc", marks=pytest.mark.slow), ".nbi"])
 def test_a_truncated_cache_file_is_discarded_and_compiled_again_once(fresh_cache, monkeypatch, caplog, suffix):
     registry = load_registry()
     assert run(FV_RUN, registry).ok

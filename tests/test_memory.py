@@ -14,11 +14,13 @@ from swebench.runner.run import estimate_loop_bytes, run
 WALLS = dict(left="wall", right="wall", bottom="wall", top="wall")
 
 
-# The loops other default tests compile (test_muscl_particles, test_muscl_cells, test_cells2d);
-# the others with -m slow.
+# The 2D cells by default (test_cells2d compiles that loop); MUSCL-SPH, MUSCL cells and the
+# other cases with -m slow (the 5-minute budget).
 @pytest.mark.parametrize("choices", [
-    dict(scene="simple-wave", scheme="sph-wb", reconstruction="mc", integrator="ssp-rk2"),  # MUSCL-SPH, U^n
-    dict(scene="lake-immersed", scheme="hydrostatic-reconstruction", reconstruction="mc", integrator="ssp-rk2"),
+    pytest.param(dict(scene="simple-wave", scheme="sph-wb", reconstruction="mc", integrator="ssp-rk2"),  # MUSCL-SPH
+                 marks=pytest.mark.slow),
+    pytest.param(dict(scene="lake-immersed", scheme="hydrostatic-reconstruction", reconstruction="mc",
+                      integrator="ssp-rk2"), marks=pytest.mark.slow),
     dict(scene="leveque-hump-2d", scheme="hydrostatic-upwind", n=20),
     pytest.param(dict(scene="goutal-tf", scheme="sph-wb", layout="jittered", jitter=0.3, h_ratio=1.5,
                       reconstruction="mc", integrator="ssp-rk2"), marks=pytest.mark.slow),
