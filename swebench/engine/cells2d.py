@@ -18,8 +18,9 @@ from swebench.core.result import Fields
 from swebench.core.scene import BOUNDARY_KINDS, Scene, cell_grid
 from swebench.engine import codegen, memory
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
-                                      _flags, _halvings, _integrator_flags, _plugins, _stop, finished_result,
-                                      loop_threads, run_cost, thread_flags)
+                                      _halvings, _integrator_flags, _stop, finished_result,
+                                      hydrostatic_cell_plugins, loop_threads, refuse_second_order_in_2d, run_cost,
+                                      thread_flags)
 
 TEMPLATES = ("_common.py", "_rotated_flux.py", "_fv2d_loop.py")
 
@@ -29,17 +30,9 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
     layer per edge, hydrostatic upwind or (``reconstruction``) hydrostatic reconstruction."""
     if scene.dimension != 2:
         raise ConfigError(f"simulate_cells_2d: scene {scene.name!r} is {scene.dimension}D, not 2D")
-    if (config.reconstruction or "none") != "none":
-        raise ConfigError(f"reconstruction = {config.reconstruction!r}: second order (MUSCL) is implemented on 1D "
-                          f"cells only; scene {scene.name!r} is 2D: use reconstruction = \"none\"")
+    refuse_second_order_in_2d(config, scene, "MUSCL", "cells")
     t0 = time.perf_counter()
-    if reconstruction:
-        plugins = {"flux": registry.get("flux", config.flux).obj}
-        flags = {"HX_VARIABLES": False, "DRY": bool(scene.dry)}
-    else:
-        flux, pair, source_entry = _plugins(config, registry)
-        plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
-        flags = _flags(scene, source_entry)
+    plugins, flags = hydrostatic_cell_plugins(config, scene, registry, reconstruction)
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
     flags.update(thread_flags(config))

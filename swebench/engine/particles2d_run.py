@@ -23,8 +23,8 @@ from swebench.engine.cells2d import edge_codes
 from swebench.engine.particles import ParticleSet, apply_operator
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
                                       _flags, _halvings, _integrator_flags, _operator_name, _particle_quality,
-                                      _plugins, _stop, finished_result, loop_threads, run_cost,
-                                      thread_flags)
+                                      _plugins, _stop, finished_result, loop_threads, refuse_second_order_in_2d,
+                                      run_cost, thread_flags)
 
 TEMPLATES = ("_common.py", "_rotated_flux.py", "_sph2d_loop.py")
 #: The run key ``layout`` on 2D particles: the lattice, and whether ``jitter`` applies (in 1D
@@ -47,9 +47,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
         raise ConfigError(f"xbar_frame {xbar_frame!r} is unknown; allowed: {', '.join(XBAR_FRAMES)}")
     if scene.dimension != 2:
         raise ConfigError(f"simulate_particles_2d: scene {scene.name!r} is {scene.dimension}D, not 2D")
-    if (config.reconstruction or "none") != "none":
-        raise ConfigError(f"reconstruction = {config.reconstruction!r}: second order (MUSCL-SPH) is implemented on "
-                          f"1D particles only; scene {scene.name!r} is 2D: use reconstruction = \"none\"")
+    refuse_second_order_in_2d(config, scene, "MUSCL-SPH", "particles")
     t0 = time.perf_counter()
     plugins, flags = _plugins_2d(config, scene, registry)
     flags["XBAR_FRAME_GRADIENT"] = xbar_frame == "gradient"

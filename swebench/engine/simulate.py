@@ -244,13 +244,8 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
         plugins, flags = _fwave_plugins(config, registry, fwave)
         flags.update(HX_VARIABLES=False, DRY=bool(scene.dry))
         templates += ("_fwave.py",)
-    elif reconstruction:
-        plugins = {"flux": registry.get("flux", config.flux).obj}
-        flags = {"HX_VARIABLES": False, "DRY": bool(scene.dry)}
     else:
-        flux, pair, source_entry = _plugins(config, registry)
-        plugins = {"flux": flux, "pair_average": pair, "source": source_entry.obj}
-        flags = _flags(scene, source_entry)
+        plugins, flags = hydrostatic_cell_plugins(config, scene, registry, reconstruction)
     flags["FWAVE"] = fwave is not None
     flags["HYDROSTATIC_RECONSTRUCTION"] = reconstruction
     flags.update(_integrator_flags(config, registry))
@@ -302,6 +297,23 @@ def simulate_cells(config, scene: Scene, registry, reconstruction: bool = False,
 
 
 FWAVE_PSI = ("trapezoidal", "bernoulli")
+
+
+def hydrostatic_cell_plugins(config, scene: Scene, registry, reconstruction: bool) -> tuple[dict, dict]:
+    """The plugins by role and the compile-time flags of a hydrostatic cell scheme, 1D or 2D:
+    the flux alone on (h, hu) for the hydrostatic reconstruction, otherwise flux, pair average
+    and source on the scene's variables."""
+    if reconstruction:
+        return {"flux": registry.get("flux", config.flux).obj}, {"HX_VARIABLES": False, "DRY": bool(scene.dry)}
+    flux, pair, source_entry = _plugins(config, registry)
+    return {"flux": flux, "pair_average": pair, "source": source_entry.obj}, _flags(scene, source_entry)
+
+
+def refuse_second_order_in_2d(config, scene: Scene, scheme_order: str, discretisation: str) -> None:
+    """One message for a second-order reconstruction asked of a 2D run (1D only for now)."""
+    if (config.reconstruction or "none") != "none":
+        raise ConfigError(f"reconstruction = {config.reconstruction!r}: second order ({scheme_order}) is implemented "
+                          f"on 1D {discretisation} only; scene {scene.name!r} is 2D: use reconstruction = \"none\"")
 
 
 def _fwave_plugins(config, registry, psi: str) -> tuple[dict, dict]:
