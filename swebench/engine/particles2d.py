@@ -16,7 +16,10 @@ of ``build_pairs``), so ``apply_operator`` and ``operator_defects`` take them un
 
 from __future__ import annotations
 
+import functools
+import importlib
 import math
+import threading
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -42,6 +45,51 @@ LAYOUTS = ("square", "hexagonal")
 VORONOI_BAND = 3.0
 #: A Voronoi vertex may lie outside the box by this fraction of the box (round-off).
 VERTEX_SLACK = 1e-9
+
+
+# -- memory ----------------------------------------------------------------------------------
+
+def _hugepage_switch():
+    """NumPy's switch of its madvise(MADV_HUGEPAGE) on large allocations (Linux), or None.
+    (``_set_madvise_hugepage``, the run-time form of NUMPY_MADVISE_HUGEPAGE; private but
+    stable since NumPy 1.20, in ``numpy._core.multiarray`` from 2.0.)"""
+    for name in ("numpy._core.multiarray", "numpy.core.multiarray"):
+        try:
+            return getattr(importlib.import_module(name), "_set_madvise_hugepage", None)
+        except ImportError:
+            continue
+    return None
+
+
+_SMALL_PAGES_LOCK = threading.Lock()
+_small_pages_depth = 0
+_hugepages_before = None
+
+
+def small_pages(func):
+    """Run ``func`` with NumPy's huge-page advice off (restored after; nested and threaded
+    calls share one switch). The set-up's arrays are written once and read in order, so huge
+    pages save it nothing, while on a virtual machine a fresh 2 MiB page costs ~17 ms of system
+    time against ~2 us per 4 KiB page (docs/numerics.md, section 20, "Where the set-up's time
+    goes"). The loop's own arrays, allocated by the caller, keep NumPy's default."""
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        global _small_pages_depth, _hugepages_before
+        switch = _hugepage_switch()
+        if switch is None:
+            return func(*args, **kwargs)
+        with _SMALL_PAGES_LOCK:
+            if _small_pages_depth == 0:
+                _hugepages_before = switch(False)
+            _small_pages_depth += 1
+        try:
+            return func(*args, **kwargs)
+        finally:
+            with _SMALL_PAGES_LOCK:
+                _small_pages_depth -= 1
+                if _small_pages_depth == 0:
+                    switch(_hugepages_before)
+    return wrapper
 
 
 # -- domains -----------------------------------------------------------------------------------
@@ -178,6 +226,7 @@ def hexagonal_lattice(domain, n: int, periodic: tuple[bool, bool] = (False, Fals
     return ParticleSet(positions, box_voronoi_volumes(positions, box, dx, periodic), dx)
 
 
+@small_pages
 def lattice(domain, n: int, layout: str = "square", jitter: float = 0.0, seed: int = 0,
             periodic: tuple[bool, bool] = (False, False)) -> ParticleSet:
     """n particles along the box's longest side on the ``layout`` lattice, optionally jittered;
@@ -569,6 +618,7 @@ def _axis_images(coordinate, lower, upper, depth, kinds, axis):
             *(np.concatenate([np.full(p[0].size, p[k], dtype=np.int64) for p in parts]) for k in (2, 3, 4)))
 
 
+@small_pages
 def with_ghosts(particles: ParticleSet, domain, edges: Mapping[str, str], depth: float) -> GhostedSet:
     """Ghosts beyond every edge of the box, at least ``depth`` deep (spec: one support radius).
 
@@ -641,17 +691,117 @@ def kernel_derivative(kernel, h: float, name: str = "kernel"):
     return simulate.kernel_derivative(kernel, h, 2, True)
 
 
+@small_pages
 def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """(left, right) of every pair closer than ``radius`` with a real particle, left < right
     by index, sorted by (left, right). Pairs at the support's edge to round-off (r within
-    1e-9 of it: W' ~ 1e-20) are left out, as in 1D."""
-    pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray").astype(np.int64, copy=False)
-    left, right = pairs[:, 0], pairs[:, 1]
-    # One sort of one key (left in the high 32 bits, n < 2^32): cheaper than argsort and two gathers.
-    key = np.sort(((left << 32) | right)[~(is_ghost[left] & is_ghost[right])])
-    return key >> 32, key & 0xFFFFFFFF
+    1e-9 of it: W' ~ 1e-20) are left out, as in 1D.
+
+    A pair is kept when dx^2 + dy^2 <= r^2, r = radius (1 - 1e-9): the test of
+    ``cKDTree.query_pairs(r)``, whose pairs these are. They are found on a grid of square
+    cells at least r wide (a neighbour is in the 3 x 3 cells around), counted per left
+    particle and then written in place: no (n_pairs, 2) array, no ghost-ghost pair, no sort
+    of the whole list (docs/numerics.md, section 20, "Where the set-up's time goes")."""
+    reach = radius * (1.0 - 1e-9)
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    lower = positions.min(axis=0) if positions.shape[0] else np.zeros(2)
+    extent = (positions.max(axis=0) - lower) if positions.shape[0] else np.zeros(2)
+    cell = _grid_cell(extent, reach, positions.shape[0])
+    shape = np.maximum(1, np.floor(extent / cell)).astype(np.int64)
+    member, start = _grid_members(positions, lower, cell, shape[0], shape[1])
+    ghost = np.ascontiguousarray(is_ghost, dtype=np.bool_)
+    count = _grid_pairs(positions, ghost, reach * reach, lower, cell, shape[0], shape[1], member, start,
+                        np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
+    total = int(count.sum())
+    left, right = np.empty(total, dtype=np.int64), np.empty(total, dtype=np.int64)
+    _grid_pairs(positions, ghost, reach * reach, lower, cell, shape[0], shape[1], member, start, left, right)
+    return left, right
 
 
+#: The search grid has at most this many cells per particle (a wider cell for sparse sets).
+GRID_CELLS_PER_PARTICLE = 4.0
+
+
+def _grid_cell(extent: np.ndarray, reach: float, count: int) -> float:
+    """The width of the search grid's square cells: just over the search radius (round-off
+    in the cell index never separates two points closer than it by two cells), wider if
+    the box would have more than GRID_CELLS_PER_PARTICLE cells per point (or per axis)."""
+    cells = GRID_CELLS_PER_PARTICLE * max(count, 1)
+    cell = max(reach * (1.0 + 1e-6), math.sqrt(float(extent[0]) * float(extent[1]) / cells),
+               float(max(extent)) / cells)
+    return max(cell, 1e-300)
+
+
+@numba.njit(cache=True)
+def _grid_index(x, lower, cell, size):
+    """The cell of coordinate x along one axis (the last cell takes the remainder)."""
+    return min(int((x - lower) / cell), size - 1)
+
+
+@numba.njit(cache=True)
+def _grid_members(positions, lower, cell, nx, ny):
+    """The points of each cell in increasing index (counting sort): cell c = ix ny + iy holds
+    member[start[c]:start[c + 1]]."""
+    count = positions.shape[0]
+    cell_of = np.empty(count, dtype=np.int64)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(count):
+        c = _grid_index(positions[i, 0], lower[0], cell, nx) * ny + _grid_index(positions[i, 1], lower[1], cell, ny)
+        cell_of[i] = c
+        start[c + 1] += 1
+    for c in range(nx * ny):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    member = np.empty(count, dtype=np.int64)
+    for i in range(count):
+        member[fill[cell_of[i]]] = i
+        fill[cell_of[i]] += 1
+    return member, start
+
+
+@numba.njit(cache=True)
+def _grid_pairs(positions, is_ghost, reach2, lower, cell, nx, ny, member, start, left, right):
+    """Per point i, the points j > i of the 3 x 3 cells around it with dx^2 + dy^2 <= reach2,
+    unless both are ghosts: their count per i (left empty), or (left, right) written in
+    order of (i, j) (left and right of the counted size)."""
+    count = positions.shape[0]
+    per_point = np.zeros(count, dtype=np.int64)
+    fill = left.size > 0
+    p = 0
+    widest = 0
+    for c in range(nx * ny):
+        widest = max(widest, start[c + 1] - start[c])
+    found = np.empty(9 * widest, dtype=np.int64)
+    for i in range(count):
+        xi, yi = positions[i, 0], positions[i, 1]
+        ix, iy = _grid_index(xi, lower[0], cell, nx), _grid_index(yi, lower[1], cell, ny)
+        k = 0
+        for cx in range(max(ix - 1, 0), min(ix + 2, nx)):
+            for cy in range(max(iy - 1, 0), min(iy + 2, ny)):
+                c = cx * ny + cy
+                for e in range(start[c], start[c + 1]):
+                    j = member[e]
+                    if j <= i or (is_ghost[i] and is_ghost[j]):
+                        continue
+                    dx, dy = xi - positions[j, 0], yi - positions[j, 1]
+                    if dx * dx + dy * dy <= reach2:
+                        found[k] = j
+                        k += 1
+        per_point[i] = k
+        if fill:
+            for a in range(1, k):  # insertion sort: each cell's part is already in order
+                j, b = found[a], a - 1
+                while b >= 0 and found[b] > j:
+                    found[b + 1] = found[b]
+                    b -= 1
+                found[b + 1] = j
+            for a in range(k):
+                left[p], right[p] = i, found[a]
+                p += 1
+    return per_point
+
+
+@small_pages
 def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     """Every pair closer than ``radius`` with at least one real particle, and its kernel
     coefficients (``particles.kernel_pairs``: c_left = w_R grad_L W_LR . n_LR, the 1D
@@ -660,6 +810,7 @@ def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     return kernel_pairs_2d(ghosted.positions, ghosted.volume, left, right, dkernel)
 
 
+@small_pages
 def kernel_pairs_2d(positions, volume, left, right, dkernel) -> Pairs:
     """``particles.kernel_pairs`` in 2D, the same numbers to the bit with two compiled passes
     over the pairs instead of a dozen array operations (the largest stage of the 10^6
@@ -714,6 +865,7 @@ def shepard_sums(ghosted: GhostedSet, pairs: Pairs, kernel, h: float) -> np.ndar
     return total
 
 
+@small_pages
 def setup(domain, edges: Mapping[str, str], n: int, kernel, h_ratio: float, layout: str = "square",
           jitter: float = 0.0, seed: int = 0, name: str = "kernel") -> tuple[GhostedSet, Pairs, float]:
     """Particles, ghosts one support radius deep and the SPH pairs: (ghosted set, pairs, h)."""
