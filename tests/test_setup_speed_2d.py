@@ -1,11 +1,16 @@
 """The fast paths of the 2D particle set-up give the results of the straightforward ones:
-Voronoi volumes cut from bisectors against the Delaunay triangulation's, the compiled pair
-coefficients against ``particles.kernel_pairs``; and ``swebench bench --setup-2d``'s rows."""
+Voronoi volumes cut from bisectors against the Delaunay triangulation's, the grid search's
+pairs against ``cKDTree.query_pairs``'s, the compiled pair coefficients against
+``particles.kernel_pairs``; the set-up's memory (no huge-page advice, no (n_pairs, 2)
+temporaries); and ``swebench bench --setup-2d``'s rows."""
 
+import sys
 import time
+import tracemalloc
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from swebench.core.geometry import Domain
 from swebench.engine import particles2d as p2
@@ -47,6 +52,109 @@ def test_a_cell_the_neighbours_cannot_prove_complete_falls_back_to_the_triangula
     assert called == [1] and abs(volumes.sum() - 2.0) < 1e-13
 
 
+def _kdtree_pairs(positions, is_ghost, radius):
+    """The reference search: every pair of cKDTree.query_pairs at radius (1 - 1e-9) with a
+    real end, sorted by (left, right)."""
+    pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray").astype(np.int64)
+    pairs = pairs[~(is_ghost[pairs[:, 0]] & is_ghost[pairs[:, 1]])]
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return pairs[order, 0], pairs[order, 1]
+
+
+def _search_cases():
+    """(positions, is_ghost, radius): ghosted lattices (walls, periodic, mixed edges) and sets
+    the grid must not get wrong: ghosts among the real particles, coincident points, points
+    on a line (a flat box), a sparse line longer than the grid's cell budget, pairs at the
+    radius to the bit, one point, none."""
+    walls = dict(left="wall", right="wall", bottom="wall", top="wall")
+    mixed = dict(left="periodic", right="periodic", bottom="wall", top="outflow")
+    cases = []
+    for layout, jitter, edges, h_ratio in (("square", 0.0, walls, 1.5), ("hexagonal", 0.0, walls, 1.0),
+                                           ("square", 0.3, mixed, 2.3), ("hexagonal", 0.2, mixed, 1.5)):
+        particles = p2.lattice(BOX, 23, layout, jitter, seed=4, periodic=(edges["left"] == "periodic", False))
+        radius = 2.0 * h_ratio * particles.spacing
+        ghosted = p2.with_ghosts(particles, BOX, edges, radius)
+        cases.append((ghosted.positions, ghosted.is_ghost, radius))
+    rng = np.random.default_rng(5)
+    points = rng.uniform(0.0, 1.0, (300, 2))
+    points[150:160] = points[10]  # coincident points: distance 0
+    cases.append((points, rng.uniform(size=300) < 0.3, 0.1))  # ghosts anywhere in the order
+    cases.append((np.stack((np.linspace(0.0, 1.0, 50), np.zeros(50)), axis=1), np.zeros(50, bool), 0.05))
+    cases.append((np.stack((np.arange(20) * 1e3, np.ones(20)), axis=1), np.zeros(20, bool), 1.5e3))
+    reach = 0.25 * (1.0 - 1e-9)
+    on_radius = np.array([[0.0, 0.0], [reach, 0.0], [0.0, reach], [reach, reach], [2 * reach, 0.0]])
+    cases.append((on_radius, np.zeros(5, bool), 0.25))
+    cases.append((np.zeros((1, 2)), np.zeros(1, bool), 1.0))
+    cases.append((np.zeros((0, 2)), np.zeros(0, bool), 1.0))
+    return cases
+
+
+def test_the_grid_search_finds_the_kdtree_pairs_in_order():
+    for positions, is_ghost, radius in _search_cases():
+        left, right = p2.neighbour_pairs(positions, is_ghost, radius)
+        ref_left, ref_right = _kdtree_pairs(positions, is_ghost, radius)
+        assert left.dtype == right.dtype == np.int64
+        assert np.array_equal(left, ref_left) and np.array_equal(right, ref_right)
+    assert ref_left.size == 0 and _search_cases()[-3][0].shape == (5, 2)
+
+
+def test_the_search_keeps_no_pair_list_but_its_result():
+    """The traced NumPy memory at its peak is the two int64 outputs and a few bytes per
+    particle: no (n_pairs, 2) array, key or sorted copy (the cKDTree path: 1.39 MB here,
+    against 1.05 MB now and 1.12 MB allowed)."""
+    particles = p2.square_lattice(BOX, 100)  # 5000 particles, 12 pairs each closer than 3 spacings
+    positions, is_ghost = particles.positions, np.zeros(particles.positions.shape[0], bool)
+    tracemalloc.start()
+    try:
+        left, right = p2.neighbour_pairs(positions, is_ghost, 3.0 * particles.spacing)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert left.size > 10 * positions.shape[0]
+    assert peak <= 16 * left.size + 40 * positions.shape[0]
+
+
+def _huge_page_advice(array):
+    """Whether the memory mapping that holds the middle of ``array`` is madvised for huge pages
+    (Linux; NumPy advises the 2 MiB-aligned part of the array, a mapping of its own)."""
+    address = array.__array_interface__["data"][0] + array.nbytes // 2
+    inside = False
+    with open("/proc/self/smaps") as smaps:
+        for line in smaps:
+            head = line.split()[0]
+            if "-" in head and not head.endswith(":"):
+                low, high = (int(x, 16) for x in head.split("-"))
+                inside = low <= address < high
+            elif inside and head == "VmFlags:":
+                return "hg" in line.split()[1:]
+    raise AssertionError("the array's mapping is not in /proc/self/smaps")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="madvise and /proc/self/smaps are Linux's")
+def test_set_up_arrays_are_not_advised_for_huge_pages_and_the_advice_comes_back():
+    # 40 MiB, above glibc's largest mmap threshold (32 MiB): a fresh mapping every time, not
+    # heap memory some earlier allocation advised; np.empty: nothing is touched.
+    size = 5 * 2**20
+    if not _huge_page_advice(np.empty(size)):
+        pytest.skip("NumPy does not advise huge pages here")
+
+    @p2.small_pages
+    def allocate(fail):
+        inner = p2.small_pages(lambda: np.empty(size))()  # nested: still off after the inner call
+        if fail:
+            raise ValueError
+        return inner, np.empty(size)
+
+    inner, outer = allocate(False)
+    assert not _huge_page_advice(inner) and not _huge_page_advice(outer)
+    assert _huge_page_advice(np.empty(size))
+    with pytest.raises(ValueError):
+        allocate(True)
+    assert _huge_page_advice(np.empty(size))
+    for stage in (p2.lattice, p2.with_ghosts, p2.neighbour_pairs, p2.build_pairs, p2.kernel_pairs_2d, p2.setup):
+        assert stage.__wrapped__  # the set-up's entry points run under small_pages
+
+
 def test_the_compiled_pair_coefficients_are_kernel_pairs_to_the_bit(registry):
     kernel = registry.get("kernel", "cubic-spline").obj
     edges = dict(left="periodic", right="periodic", bottom="wall", top="inflow")
@@ -71,6 +179,8 @@ def test_bench_setup_2d_rows_give_each_stage(registry):
     for row in rows:
         stages = [row[k] for k in ("cpu_lattice_volumes", "cpu_ghosts", "cpu_neighbour_search", "cpu_pairs")]
         assert min(stages) >= 0.0 and row["cpu_s"] == pytest.approx(sum(stages))
+        system = [row[k] for k in ("sys_lattice_volumes", "sys_ghosts", "sys_neighbour_search", "sys_pairs")]
+        assert all(0.0 <= s <= c for s, c in zip(system, stages)) and row["sys_s"] == pytest.approx(sum(system))
         assert row["wall_s"] > 0.0 and row["ghosts"] > 0
     assert rows[0]["particles"] == 400 and rows[0]["pairs_per_particle"] > 12.0  # 24 neighbours, plus ghosts
 

@@ -249,16 +249,26 @@ SETUP_2D_LAYOUTS = {"square": ("square", 0.0), "hexagonal": ("hexagonal", 0.0), 
 SETUP_2D_KERNEL, SETUP_2D_H_RATIO = "cubic-spline", 1.5
 
 
+#: The stages of ``--setup-2d``, in order.
+SETUP_2D_STAGES = ("lattice_volumes", "ghosts", "neighbour_search", "pairs")
+
+
+def _cpu_times() -> tuple[float, float]:
+    """(user, system) CPU seconds of this process so far."""
+    times = os.times()
+    return times.user, times.system
+
+
 def setup_2d_costs(registry, sizes=SETUP_2D_SIZES, layouts=tuple(SETUP_2D_LAYOUTS), repeat: int = 1) -> list[dict]:
     """Rows ``setup_2d``: the 2D particle set-up of the unit square with walls at n along a
     side, per stage (the lattice and its volumes, the ghosts, the neighbour search, the pairs'
-    geometry and kernel coefficients), in process CPU seconds (``cpu_*``, which other processes
-    inflate far less than wall time) and wall seconds (``wall_s``: all stages), best of ``repeat``.
-    ``sys_s`` is the kernel's share of the CPU time: mostly first touches of fresh memory,
-    which on a virtual machine can cost more than the arithmetic."""
+    geometry and kernel coefficients: the functions a 2D particle run calls), in process CPU
+    seconds, user + system (``cpu_*``, which other processes inflate far less than wall time)
+    and system alone (``sys_*``: mostly first touches of fresh memory, which on a virtual
+    machine can cost more than the arithmetic), and wall seconds (``wall_s``: all stages);
+    best of ``repeat``."""
     from swebench.core.geometry import Domain
     from swebench.engine import particles2d as p2
-    from swebench.engine.particles import kernel_pairs
 
     kernel = registry.get("kernel", SETUP_2D_KERNEL).obj
     unit, walls = Domain((0.0, 0.0), (1.0, 1.0)), dict(left="wall", right="wall", bottom="wall", top="wall")
@@ -269,25 +279,26 @@ def setup_2d_costs(registry, sizes=SETUP_2D_SIZES, layouts=tuple(SETUP_2D_LAYOUT
         for n in sizes:
             best = None
             for _ in range(repeat):
-                clock, wall, start = [time.process_time()], time.perf_counter(), os.times()
+                clock, wall = [_cpu_times()], time.perf_counter()
                 particles = p2.lattice(unit, n, lattice, jitter)
-                clock.append(time.process_time())
+                clock.append(_cpu_times())
                 radius = kernel.support * SETUP_2D_H_RATIO * particles.spacing
                 ghosted = p2.with_ghosts(particles, unit, walls, radius)
-                clock.append(time.process_time())
+                clock.append(_cpu_times())
                 left, right = p2.neighbour_pairs(ghosted.positions, ghosted.is_ghost, radius)
-                clock.append(time.process_time())
+                clock.append(_cpu_times())
                 dkernel = p2.kernel_derivative(kernel, SETUP_2D_H_RATIO * particles.spacing, SETUP_2D_KERNEL)
-                pairs = kernel_pairs(ghosted.positions, ghosted.volume, left, right, dkernel)
-                clock.append(time.process_time())
-                stages = [float(b - a) for a, b in zip(clock, clock[1:])]
+                pairs = p2.kernel_pairs_2d(ghosted.positions, ghosted.volume, left, right, dkernel)
+                clock.append(_cpu_times())
+                wall = time.perf_counter() - wall
                 row = {"benchmark": "setup_2d", "scheme": layout, "dimension": 2, "n": n,
                        "particles": ghosted.real.stop, "ghosts": ghosted.ghost.size,
-                       "pairs_per_particle": pairs.left.size / ghosted.real.stop,
-                       "cpu_lattice_volumes": stages[0], "cpu_ghosts": stages[1], "cpu_neighbour_search": stages[2],
-                       "cpu_pairs": stages[3], "cpu_s": sum(stages), "sys_s": os.times().system - start.system,
-                       "wall_s": time.perf_counter() - wall,
-                       "max_rss_mb": max_rss_mb()}
+                       "pairs_per_particle": pairs.left.size / ghosted.real.stop}
+                for stage, a, b in zip(SETUP_2D_STAGES, clock, clock[1:]):
+                    row[f"cpu_{stage}"] = (b[0] - a[0]) + (b[1] - a[1])
+                    row[f"sys_{stage}"] = b[1] - a[1]
+                row.update(cpu_s=sum(row[f"cpu_{stage}"] for stage in SETUP_2D_STAGES),
+                           sys_s=clock[-1][1] - clock[0][1], wall_s=wall, max_rss_mb=max_rss_mb())
                 del particles, ghosted, left, right, pairs
                 if best is None or row["cpu_s"] < best["cpu_s"]:
                     best = row
@@ -347,7 +358,8 @@ def progress_line(row: dict) -> str:
         parts.append(f"h/dx={row['h_ratio']}")
     ns, wall = row.get("ns_per_particle_step", ""), row.get("wall_s", "")
     if row["benchmark"] == "setup_2d":
-        return " ".join(parts + [f"{row['particles']} particles", f"{row['cpu_s']:.3g} s CPU"])
+        return " ".join(parts + [f"{row['particles']} particles", f"{row['cpu_s']:.3g} s CPU",
+                                 f"({row['sys_s']:.3g} s system)", f"{row['wall_s']:.3g} s wall"])
     if isinstance(ns, (int, float)) and row.get("dimension") == 2:
         parts.append(f"{ns:.4g} ns per cell-step, {row['ns_per_pair_step']:.4g} ns per pair-step")
     elif isinstance(ns, (int, float)):
@@ -444,7 +456,7 @@ def configure_parser(p) -> None:
                    help=f"schemes timed in 2D (default {','.join(SCHEMES_2D)})")
     p.add_argument("--setup-2d", action="store_true",
                    help="time the 2D particle set-up per stage instead (rows setup_2d only: 10^4, 10^5, 10^6 particles; "
-                        "square, hexagonal and jittered lattices; process CPU seconds)")
+                        "square, hexagonal and jittered lattices; process CPU seconds, user + system and system alone)")
     p.add_argument("-o", "--output", metavar="CSV", help="also write the CSV here")
     p.add_argument("--threads", type=options.positive_int, metavar="N",
                    help="time only the threaded loops: rows thread_speedup of a 2D cell run of 102,400 cells and 1D "
