@@ -10,8 +10,9 @@ of ``build_pairs``), so ``apply_operator`` and ``operator_defects`` take them un
   particles and their Voronoi volumes, which add up to the area to round-off;
 - :func:`with_ghosts`: mirrored (wall, inflow, outflow, transmissive) or shifted (periodic)
   copies one support radius deep beyond each edge of the box, corners included;
-- :func:`build_pairs`: the neighbour search (``scipy.spatial.cKDTree``) and kernel
-  coefficients with the kernel's 2D normalisation C_2.
+- :func:`build_pairs`: the neighbour search (a cell grid, the pairs of
+  ``scipy.spatial.cKDTree.query_pairs``) and kernel coefficients with the kernel's 2D
+  normalisation C_2.
 """
 
 from __future__ import annotations
@@ -701,7 +702,7 @@ def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) 
     ``cKDTree.query_pairs(r)``, whose pairs these are. They are found on a grid of square
     cells at least r wide (a neighbour is in the 3 x 3 cells around), counted per left
     particle and then written in place: no (n_pairs, 2) array, no ghost-ghost pair, no sort
-    of the whole list (docs/numerics.md, section 20, "Where the set-up's time goes")."""
+    of the whole list (docs/numerics.md, section 20, "The neighbour search")."""
     reach = radius * (1.0 - 1e-9)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     lower = positions.min(axis=0) if positions.shape[0] else np.zeros(2)
