@@ -50,6 +50,7 @@ VERTEX_SLACK = 1e-9
 
 # -- memory ----------------------------------------------------------------------------------
 
+@functools.lru_cache(maxsize=1)
 def _hugepage_switch():
     """NumPy's switch of its madvise(MADV_HUGEPAGE) on large allocations (Linux), or None.
     (``_set_madvise_hugepage``, the run-time form of NUMPY_MADVISE_HUGEPAGE; private but
