@@ -155,6 +155,37 @@ def test_set_up_arrays_are_not_advised_for_huge_pages_and_the_advice_comes_back(
         assert stage.__wrapped__  # the set-up's entry points run under small_pages
 
 
+def test_a_2d_particle_runs_pair_arrays_are_made_without_huge_page_advice(monkeypatch, registry):
+    """The run's own pair passes after the set-up (the operator, the quality measures, the
+    neighbour entries, the fixed sums) run under small_pages; the advice is back after."""
+    from swebench.core.config import RunConfig
+    from swebench.engine import particles2d_run as run2d
+
+    advice = {"on": True}
+
+    def switch(enabled):
+        before, advice["on"] = advice["on"], enabled
+        return before
+
+    monkeypatch.setattr(p2, "_hugepage_switch", lambda: switch)
+    stages, seen = ("apply_operator", "_particle_quality", "neighbour_entries", "fixed_sums"), {}
+    for name in stages:
+        original = getattr(run2d, name)
+        monkeypatch.setattr(run2d, name, lambda *a, _f=original, _n=name, **k: seen.update({_n: advice["on"]}) or _f(*a, **k))
+
+    class SetUpDone(Exception):
+        pass
+
+    def stop(*args):
+        raise SetUpDone  # before the loop is compiled
+
+    monkeypatch.setattr(run2d, "inflow_pairs", stop)
+    config = RunConfig(scene="lake-immersed-2d", scheme="sph-wb", n=8, steps=1).resolve(registry)
+    with pytest.raises(SetUpDone):
+        run2d.simulate_particles_2d(config, registry.get("scene", "lake-immersed-2d").obj, registry)
+    assert seen == dict.fromkeys(stages, False) and advice["on"] is True
+
+
 def test_the_compiled_pair_coefficients_are_kernel_pairs_to_the_bit(registry):
     kernel = registry.get("kernel", "cubic-spline").obj
     edges = dict(left="periodic", right="periodic", bottom="wall", top="inflow")

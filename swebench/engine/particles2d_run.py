@@ -61,16 +61,17 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     pairs = particles2d.build_pairs(ghosted, particles2d.kernel_derivative(kernel, h_len, config.kernel), radius)
     # The operator's coefficients before every sum, as in 1D: the lake at rest stays exact.
     operator = registry.get("operator", _operator_name(config)).obj
-    pairs = apply_operator(operator, pairs, ghosted, periodic=False)
-    defects = _particle_quality(pairs, ghosted)
+    set_up = particles2d.small_pages  # pair-sized arrays read in order: no huge pages (numerics.md, section 20)
+    pairs = set_up(apply_operator)(operator, pairs, ghosted, periodic=False)
+    defects = set_up(_particle_quality)(pairs, ghosted)
     n = particles.positions.shape[0]
     h0, hu0, hv0, z0 = scene.initial_state(*coordinates(particles.positions))
     U = np.zeros((3, ghosted.positions.shape[0]))
     U[0, :n], U[1, :n], U[2, :n] = h0, hu0, hv0
     z = np.concatenate((z0, z0[ghosted.mirror]))  # a ghost's topography is its particle's
-    nb_ptr, nb, nb_w = neighbour_entries(pairs, n)
+    nb_ptr, nb, nb_w = set_up(neighbour_entries)(pairs, n)
     flags["NB_WIDTH"] = uniform_width(nb_ptr)
-    S = fixed_sums(pairs, z, ghosted.positions.shape[0])
+    S = set_up(fixed_sums)(pairs, z, ghosted.positions.shape[0])
     ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n)
     _, values = edge_codes(scene)
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
