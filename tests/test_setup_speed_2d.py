@@ -98,6 +98,18 @@ def test_the_grid_search_finds_the_kdtree_pairs_in_order():
     assert ref_left.size == 0 and _search_cases()[-3][0].shape == (5, 2)
 
 
+@pytest.mark.parametrize("positions, radius, message", [
+    (np.array([[0.0, 0.0], [np.nan, 1.0]]), 1.0, "particle 1 is at"),
+    (np.zeros((2, 2)), float("inf"), "radius must be a finite number"),
+    (np.zeros((2, 2)), -1.0, "radius must be a finite number"),
+])
+def test_a_search_that_cannot_be_made_is_one_clear_error(positions, radius, message):
+    from swebench.core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        p2.neighbour_pairs(positions, np.zeros(2, bool), radius)
+
+
 def test_the_search_keeps_no_pair_list_but_its_result():
     """The traced NumPy memory at its peak is the two int64 outputs and a few bytes per
     particle: no (n_pairs, 2) array, key or sorted copy (the cKDTree path: 1.39 MB here,

@@ -706,6 +706,12 @@ def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) 
     of the whole list (docs/numerics.md, section 20, "The neighbour search")."""
     reach = radius * (1.0 - 1e-9)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
+    if not (math.isfinite(reach) and reach >= 0.0):
+        raise ConfigError(f"2D neighbour search: the radius must be a finite number >= 0, got {radius!r}")
+    bad = np.nonzero(~np.isfinite(positions).all(axis=1))[0]
+    if bad.size:
+        raise ConfigError(f"2D neighbour search: particle {int(bad[0])} is at {positions[bad[0]]}; "
+                          "positions must be finite")
     lower = positions.min(axis=0) if positions.shape[0] else np.zeros(2)
     extent = (positions.max(axis=0) - lower) if positions.shape[0] else np.zeros(2)
     cell = _grid_cell(extent, reach, positions.shape[0])
