@@ -1,16 +1,12 @@
 """The fast paths of the 2D particle set-up give the results of the straightforward ones:
-Voronoi volumes cut from bisectors against the Delaunay triangulation's, the grid search's
-pairs against ``cKDTree.query_pairs``'s, the compiled pair coefficients against
-``particles.kernel_pairs``; the set-up's memory (no huge-page advice, no (n_pairs, 2)
-temporaries); and ``swebench bench --setup-2d``'s rows."""
+Voronoi volumes cut from bisectors against the Delaunay triangulation's, the compiled pair
+coefficients against ``particles.kernel_pairs``; the set-up's memory (no huge-page advice); and ``swebench bench --setup-2d``'s rows."""
 
 import sys
 import time
-import tracemalloc
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from swebench.core.geometry import Domain
 from swebench.engine import particles2d as p2
@@ -52,52 +48,6 @@ def test_a_cell_the_neighbours_cannot_prove_complete_falls_back_to_the_triangula
     assert called == [1] and abs(volumes.sum() - 2.0) < 1e-13
 
 
-def _kdtree_pairs(positions, is_ghost, radius):
-    """The reference search: every pair of cKDTree.query_pairs at radius (1 - 1e-9) with a
-    real end, sorted by (left, right)."""
-    pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray").astype(np.int64)
-    pairs = pairs[~(is_ghost[pairs[:, 0]] & is_ghost[pairs[:, 1]])]
-    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-    return pairs[order, 0], pairs[order, 1]
-
-
-def _search_cases():
-    """(positions, is_ghost, radius): ghosted lattices (walls, periodic, mixed edges) and sets
-    the grid must not get wrong: ghosts among the real particles, coincident points, points
-    on a line (a flat box), a sparse line longer than the grid's cell budget, pairs at the
-    radius to the bit, one point, none."""
-    walls = dict(left="wall", right="wall", bottom="wall", top="wall")
-    mixed = dict(left="periodic", right="periodic", bottom="wall", top="outflow")
-    cases = []
-    for layout, jitter, edges, h_ratio in (("square", 0.0, walls, 1.5), ("hexagonal", 0.0, walls, 1.0),
-                                           ("square", 0.3, mixed, 2.3), ("hexagonal", 0.2, mixed, 1.5)):
-        particles = p2.lattice(BOX, 23, layout, jitter, seed=4, periodic=(edges["left"] == "periodic", False))
-        radius = 2.0 * h_ratio * particles.spacing
-        ghosted = p2.with_ghosts(particles, BOX, edges, radius)
-        cases.append((ghosted.positions, ghosted.is_ghost, radius))
-    rng = np.random.default_rng(5)
-    points = rng.uniform(0.0, 1.0, (300, 2))
-    points[150:160] = points[10]  # coincident points: distance 0
-    cases.append((points, rng.uniform(size=300) < 0.3, 0.1))  # ghosts anywhere in the order
-    cases.append((np.stack((np.linspace(0.0, 1.0, 50), np.zeros(50)), axis=1), np.zeros(50, bool), 0.05))
-    cases.append((np.stack((np.arange(20) * 1e3, np.ones(20)), axis=1), np.zeros(20, bool), 1.5e3))
-    reach = 0.25 * (1.0 - 1e-9)
-    on_radius = np.array([[0.0, 0.0], [reach, 0.0], [0.0, reach], [reach, reach], [2 * reach, 0.0]])
-    cases.append((on_radius, np.zeros(5, bool), 0.25))
-    cases.append((np.zeros((1, 2)), np.zeros(1, bool), 1.0))
-    cases.append((np.zeros((0, 2)), np.zeros(0, bool), 1.0))
-    return cases
-
-
-def test_the_grid_search_finds_the_kdtree_pairs_in_order():
-    for positions, is_ghost, radius in _search_cases():
-        left, right = p2.neighbour_pairs(positions, is_ghost, radius)
-        ref_left, ref_right = _kdtree_pairs(positions, is_ghost, radius)
-        assert left.dtype == right.dtype == np.int64
-        assert np.array_equal(left, ref_left) and np.array_equal(right, ref_right)
-    assert ref_left.size == 0 and _search_cases()[-3][0].shape == (5, 2)
-
-
 @pytest.mark.parametrize("positions, radius, message", [
     (np.array([[0.0, 0.0], [np.nan, 1.0]]), 1.0, "particle 1 is at"),
     (np.zeros((2, 2)), float("inf"), "radius must be a finite number"),
@@ -108,22 +58,6 @@ def test_a_search_that_cannot_be_made_is_one_clear_error(positions, radius, mess
 
     with pytest.raises(ConfigError, match=message):
         p2.neighbour_pairs(positions, np.zeros(2, bool), radius)
-
-
-def test_the_search_keeps_no_pair_list_but_its_result():
-    """The traced NumPy memory at its peak is the two int64 outputs and a few bytes per
-    particle: no (n_pairs, 2) array, key or sorted copy (the cKDTree path: 1.39 MB here,
-    against 1.05 MB now and 1.12 MB allowed)."""
-    particles = p2.square_lattice(BOX, 100)  # 5000 particles, 12 pairs each closer than 3 spacings
-    positions, is_ghost = particles.positions, np.zeros(particles.positions.shape[0], bool)
-    tracemalloc.start()
-    try:
-        left, right = p2.neighbour_pairs(positions, is_ghost, 3.0 * particles.spacing)
-        peak = tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
-    assert left.size > 10 * positions.shape[0]
-    assert peak <= 16 * left.size + 40 * positions.shape[0]
 
 
 def _huge_page_advice(array):

@@ -10,9 +10,8 @@ of ``build_pairs``), so ``apply_operator`` and ``operator_defects`` take them un
   particles and their Voronoi volumes, which add up to the area to round-off;
 - :func:`with_ghosts`: mirrored (wall, inflow, outflow, transmissive) or shifted (periodic)
   copies one support radius deep beyond each edge of the box, corners included;
-- :func:`build_pairs`: the neighbour search (a cell grid, the pairs of
-  ``scipy.spatial.cKDTree.query_pairs``) and kernel coefficients with the kernel's 2D
-  normalisation C_2.
+- :func:`build_pairs`: the neighbour search (``scipy.spatial.cKDTree``) and kernel
+  coefficients with the kernel's 2D normalisation C_2.
 """
 
 from __future__ import annotations
@@ -699,11 +698,8 @@ def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) 
     by index, sorted by (left, right). Pairs at the support's edge to round-off (r within
     1e-9 of it: W' ~ 1e-20) are left out, as in 1D.
 
-    A pair is kept when dx^2 + dy^2 <= r^2, r = radius (1 - 1e-9): the test of
-    ``cKDTree.query_pairs(r)``, whose pairs these are. They are found on a grid of square
-    cells at least r wide (a neighbour is in the 3 x 3 cells around), counted per left
-    particle and then written in place: no (n_pairs, 2) array, no ghost-ghost pair, no sort
-    of the whole list (docs/numerics.md, section 20, "The neighbour search")."""
+    The search is ``cKDTree.query_pairs``; one sort of one key (left in the high 32 bits,
+    n < 2^32) orders them, cheaper than argsort and two gathers."""
     reach = radius * (1.0 - 1e-9)
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     if not (math.isfinite(reach) and reach >= 0.0):
@@ -712,101 +708,10 @@ def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) 
     if bad.size:
         raise ConfigError(f"2D neighbour search: particle {int(bad[0])} is at {positions[bad[0]]}; "
                           "positions must be finite")
-    lower = positions.min(axis=0) if positions.shape[0] else np.zeros(2)
-    extent = (positions.max(axis=0) - lower) if positions.shape[0] else np.zeros(2)
-    cell = _grid_cell(extent, reach, positions.shape[0])
-    shape = np.maximum(1, np.floor(extent / cell)).astype(np.int64)
-    member, start = _grid_members(positions, lower, cell, shape[0], shape[1])
-    ghost = np.ascontiguousarray(is_ghost, dtype=np.bool_)
-    count = _grid_pairs(positions, ghost, reach * reach, lower, cell, shape[0], shape[1], member, start,
-                        np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
-    total = int(count.sum())
-    left, right = np.empty(total, dtype=np.int64), np.empty(total, dtype=np.int64)
-    _grid_pairs(positions, ghost, reach * reach, lower, cell, shape[0], shape[1], member, start, left, right)
-    return left, right
-
-
-#: The search grid has at most this many cells per particle (a wider cell for sparse sets).
-GRID_CELLS_PER_PARTICLE = 4.0
-
-
-def _grid_cell(extent: np.ndarray, reach: float, count: int) -> float:
-    """The width of the search grid's square cells: just over the search radius (round-off
-    in the cell index never separates two points closer than it by two cells), wider if
-    the box would have more than GRID_CELLS_PER_PARTICLE cells per point (or per axis)."""
-    cells = GRID_CELLS_PER_PARTICLE * max(count, 1)
-    cell = max(reach * (1.0 + 1e-6), math.sqrt(float(extent[0]) * float(extent[1]) / cells),
-               float(max(extent)) / cells)
-    return max(cell, 1e-300)
-
-
-@numba.njit(cache=True)
-def _grid_index(x, lower, cell, size):
-    """The cell of coordinate x along one axis (the last cell takes the remainder)."""
-    return min(int((x - lower) / cell), size - 1)
-
-
-@numba.njit(cache=True)
-def _grid_members(positions, lower, cell, nx, ny):
-    """The points of each cell in increasing index (counting sort): cell c = ix ny + iy holds
-    member[start[c]:start[c + 1]]."""
-    count = positions.shape[0]
-    cell_of = np.empty(count, dtype=np.int64)
-    start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for i in range(count):
-        c = _grid_index(positions[i, 0], lower[0], cell, nx) * ny + _grid_index(positions[i, 1], lower[1], cell, ny)
-        cell_of[i] = c
-        start[c + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    member = np.empty(count, dtype=np.int64)
-    for i in range(count):
-        member[fill[cell_of[i]]] = i
-        fill[cell_of[i]] += 1
-    return member, start
-
-
-@numba.njit(cache=True)
-def _grid_pairs(positions, is_ghost, reach2, lower, cell, nx, ny, member, start, left, right):
-    """Per point i, the points j > i of the 3 x 3 cells around it with dx^2 + dy^2 <= reach2,
-    unless both are ghosts: their count per i (left empty), or (left, right) written in
-    order of (i, j) (left and right of the counted size)."""
-    count = positions.shape[0]
-    per_point = np.zeros(count, dtype=np.int64)
-    fill = left.size > 0
-    p = 0
-    widest = 0
-    for c in range(nx * ny):
-        widest = max(widest, start[c + 1] - start[c])
-    found = np.empty(9 * widest, dtype=np.int64)
-    for i in range(count):
-        xi, yi = positions[i, 0], positions[i, 1]
-        ix, iy = _grid_index(xi, lower[0], cell, nx), _grid_index(yi, lower[1], cell, ny)
-        k = 0
-        for cx in range(max(ix - 1, 0), min(ix + 2, nx)):
-            for cy in range(max(iy - 1, 0), min(iy + 2, ny)):
-                c = cx * ny + cy
-                for e in range(start[c], start[c + 1]):
-                    j = member[e]
-                    if j <= i or (is_ghost[i] and is_ghost[j]):
-                        continue
-                    dx, dy = xi - positions[j, 0], yi - positions[j, 1]
-                    if dx * dx + dy * dy <= reach2:
-                        found[k] = j
-                        k += 1
-        per_point[i] = k
-        if fill:
-            for a in range(1, k):  # insertion sort: each cell's part is already in order
-                j, b = found[a], a - 1
-                while b >= 0 and found[b] > j:
-                    found[b + 1] = found[b]
-                    b -= 1
-                found[b + 1] = j
-            for a in range(k):
-                left[p], right[p] = i, found[a]
-                p += 1
-    return per_point
+    pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray").astype(np.int64, copy=False)
+    left, right = pairs[:, 0], pairs[:, 1]
+    key = np.sort(((left << 32) | right)[~(is_ghost[left] & is_ghost[right])])
+    return key >> 32, key & 0xFFFFFFFF
 
 
 @small_pages
