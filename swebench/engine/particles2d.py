@@ -16,7 +16,10 @@ of ``build_pairs``), so ``apply_operator`` and ``operator_defects`` take them un
 
 from __future__ import annotations
 
+import functools
+import importlib
 import math
+import threading
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -42,6 +45,52 @@ LAYOUTS = ("square", "hexagonal")
 VORONOI_BAND = 3.0
 #: A Voronoi vertex may lie outside the box by this fraction of the box (round-off).
 VERTEX_SLACK = 1e-9
+
+
+# -- memory ----------------------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=1)
+def _hugepage_switch():
+    """NumPy's switch of its madvise(MADV_HUGEPAGE) on large allocations (Linux), or None.
+    (``_set_madvise_hugepage``, the run-time form of NUMPY_MADVISE_HUGEPAGE; private but
+    stable since NumPy 1.20, in ``numpy._core.multiarray`` from 2.0.)"""
+    for name in ("numpy._core.multiarray", "numpy.core.multiarray"):
+        try:
+            return getattr(importlib.import_module(name), "_set_madvise_hugepage", None)
+        except ImportError:
+            continue
+    return None
+
+
+_SMALL_PAGES_LOCK = threading.Lock()
+_small_pages_depth = 0
+_hugepages_before = None
+
+
+def small_pages(func):
+    """Run ``func`` with NumPy's huge-page advice off (restored after; nested and threaded
+    calls share one switch). The set-up's arrays are written once and read in order, so huge
+    pages save it nothing, while on a virtual machine a fresh 2 MiB page costs ~17 ms of system
+    time against ~2 us per 4 KiB page (docs/numerics.md, section 20, "Where the set-up's time
+    goes"). The loop's own arrays, allocated by the caller, keep NumPy's default."""
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        global _small_pages_depth, _hugepages_before
+        switch = _hugepage_switch()
+        if switch is None:
+            return func(*args, **kwargs)
+        with _SMALL_PAGES_LOCK:
+            if _small_pages_depth == 0:
+                _hugepages_before = switch(False)
+            _small_pages_depth += 1
+        try:
+            return func(*args, **kwargs)
+        finally:
+            with _SMALL_PAGES_LOCK:
+                _small_pages_depth -= 1
+                if _small_pages_depth == 0:
+                    switch(_hugepages_before)
+    return wrapper
 
 
 # -- domains -----------------------------------------------------------------------------------
@@ -178,6 +227,7 @@ def hexagonal_lattice(domain, n: int, periodic: tuple[bool, bool] = (False, Fals
     return ParticleSet(positions, box_voronoi_volumes(positions, box, dx, periodic), dx)
 
 
+@small_pages
 def lattice(domain, n: int, layout: str = "square", jitter: float = 0.0, seed: int = 0,
             periodic: tuple[bool, bool] = (False, False)) -> ParticleSet:
     """n particles along the box's longest side on the ``layout`` lattice, optionally jittered;
@@ -569,6 +619,7 @@ def _axis_images(coordinate, lower, upper, depth, kinds, axis):
             *(np.concatenate([np.full(p[0].size, p[k], dtype=np.int64) for p in parts]) for k in (2, 3, 4)))
 
 
+@small_pages
 def with_ghosts(particles: ParticleSet, domain, edges: Mapping[str, str], depth: float) -> GhostedSet:
     """Ghosts beyond every edge of the box, at least ``depth`` deep (spec: one support radius).
 
@@ -641,17 +692,29 @@ def kernel_derivative(kernel, h: float, name: str = "kernel"):
     return simulate.kernel_derivative(kernel, h, 2, True)
 
 
+@small_pages
 def neighbour_pairs(positions: np.ndarray, is_ghost: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
     """(left, right) of every pair closer than ``radius`` with a real particle, left < right
     by index, sorted by (left, right). Pairs at the support's edge to round-off (r within
-    1e-9 of it: W' ~ 1e-20) are left out, as in 1D."""
-    pairs = cKDTree(positions).query_pairs(radius * (1.0 - 1e-9), output_type="ndarray").astype(np.int64, copy=False)
+    1e-9 of it: W' ~ 1e-20) are left out, as in 1D.
+
+    The search is ``cKDTree.query_pairs``; one sort of one key (left in the high 32 bits,
+    n < 2^32) orders them, cheaper than argsort and two gathers."""
+    reach = radius * (1.0 - 1e-9)
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    if not (math.isfinite(reach) and reach >= 0.0):
+        raise ConfigError(f"2D neighbour search: the radius must be a finite number >= 0, got {radius!r}")
+    bad = np.nonzero(~np.isfinite(positions).all(axis=1))[0]
+    if bad.size:
+        raise ConfigError(f"2D neighbour search: particle {int(bad[0])} is at {positions[bad[0]]}; "
+                          "positions must be finite")
+    pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray").astype(np.int64, copy=False)
     left, right = pairs[:, 0], pairs[:, 1]
-    # One sort of one key (left in the high 32 bits, n < 2^32): cheaper than argsort and two gathers.
     key = np.sort(((left << 32) | right)[~(is_ghost[left] & is_ghost[right])])
     return key >> 32, key & 0xFFFFFFFF
 
 
+@small_pages
 def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     """Every pair closer than ``radius`` with at least one real particle, and its kernel
     coefficients (``particles.kernel_pairs``: c_left = w_R grad_L W_LR . n_LR, the 1D
@@ -660,6 +723,7 @@ def build_pairs(ghosted: GhostedSet, dkernel, radius: float) -> Pairs:
     return kernel_pairs_2d(ghosted.positions, ghosted.volume, left, right, dkernel)
 
 
+@small_pages
 def kernel_pairs_2d(positions, volume, left, right, dkernel) -> Pairs:
     """``particles.kernel_pairs`` in 2D, the same numbers to the bit with two compiled passes
     over the pairs instead of a dozen array operations (the largest stage of the 10^6
@@ -714,6 +778,7 @@ def shepard_sums(ghosted: GhostedSet, pairs: Pairs, kernel, h: float) -> np.ndar
     return total
 
 
+@small_pages
 def setup(domain, edges: Mapping[str, str], n: int, kernel, h_ratio: float, layout: str = "square",
           jitter: float = 0.0, seed: int = 0, name: str = "kernel") -> tuple[GhostedSet, Pairs, float]:
     """Particles, ghosts one support radius deep and the SPH pairs: (ghosted set, pairs, h)."""
