@@ -178,6 +178,85 @@ def hexagonal_lattice(domain, n: int, periodic: tuple[bool, bool] = (False, Fals
     return ParticleSet(positions, box_voronoi_volumes(positions, box, dx, periodic), dx)
 
 
+@dataclass
+class WallLattice(ParticleSet):
+    """A lattice whose mirrored edges pass through particles (:func:`hexagonal_wall_lattice`).
+
+    ``volume`` is each particle's share of the box, its Voronoi cell clipped to the box (mass,
+    area-weighted metrics, fields): V/2 on an edge, V/4 at a corner. ``weight`` is its volume
+    in the operator's sums, the whole cell V: the mirrored half of an edge particle's cell is
+    the half its own image would have, and it is its own image (docs/numerics.md, section 19)."""
+
+    weight: np.ndarray
+
+
+def operator_volumes(particles: ParticleSet) -> np.ndarray:
+    """The volumes ω_j the operator's sums weight the particles with: a :class:`WallLattice`'s
+    ``weight``, every other set's Voronoi ``volume``."""
+    return particles.weight if isinstance(particles, WallLattice) else particles.volume
+
+
+def _wall_axis(lower: float, upper: float, count: int, periodic: bool, offset: float):
+    """Coordinates of one row along an axis of ``count`` spacings and whether each lies on an
+    edge: periodic, ``count`` points at (i + offset + 1/4) spacing (:func:`hexagonal_lattice`'s);
+    mirrored, (i + offset) spacing for every i from 0 that stays in [lower, upper], the last
+    one set to ``upper`` exactly when it lands there (a mirror line through it)."""
+    spacing = (upper - lower) / count
+    if periodic:
+        c = lower + (np.arange(count) + offset + 0.25) * spacing
+        return c, np.zeros(count, dtype=np.bool_)
+    i = np.arange(count + 1) + offset
+    i = i[i <= count]
+    c = lower + i * spacing
+    on_edge = (i == 0) | (i == count)
+    c[i == count] = upper
+    return c, on_edge
+
+
+def hexagonal_wall_lattice(domain, n: int, periodic: tuple[bool, bool] = (False, False)) -> WallLattice:
+    """The hexagonal lattice of :func:`hexagonal_lattice` moved so that its mirror lines are the
+    box's mirrored edges: there its ghosts continue it (real and ghosts are the infinite
+    lattice near every edge) and the raw SPH sums close at every real particle.
+
+    Along the rows (spacing Δx = L / n) a mirrored side has particles on it in every other row
+    (row j's at (i + (j mod 2)/2) Δx: n + 1 particles in even rows, n in odd ones); across them
+    (m ≈ L_other / (Δx √3/2) spacings Δy, stretched to fit) the rows j = 0 ... m lie at j Δy, the
+    first and the last on the edges. A periodic axis keeps :func:`hexagonal_lattice`'s
+    coordinates (an even number of rows, offsets 1/4 and 3/4). Every particle's Voronoi cell in
+    the infinite lattice has the area V = Δx Δy and is symmetric about every mirror line through
+    it, so the cells clipped to the box are V, V/2 on an edge and V/4 at a corner, exactly
+    (``volume``); the operator weights every particle with V (``weight``)."""
+    box = box_of(domain)
+    n = _count(n)
+    along, other = _long_axis(box.extent)
+    dx = box.extent[along] / n
+    rows = box.extent[other] / (dx * math.sqrt(3.0))  # spacings across the rows: about 2 * this
+    m = max(2, 2 * round(rows)) if periodic[other] else max(1, round(2.0 * rows))
+    if periodic[other]:  # the periodic lattice's rows, at (j + 1/2) dy
+        v, v_edge = box.lower[other] + (np.arange(m) + 0.5) * (box.extent[other] / m), np.zeros(m, dtype=np.bool_)
+    else:
+        v, v_edge = _wall_axis(box.lower[other], box.upper[other], m, False, 0.0)
+    u_rows = [_wall_axis(box.lower[along], box.upper[along], n, periodic[along], 0.5 * (j % 2)) for j in range(v.size)]
+    u = np.concatenate([c for c, _ in u_rows])
+    u_edge = np.concatenate([e for _, e in u_rows])
+    row = np.repeat(np.arange(v.size), [c.size for c, _ in u_rows])
+    order = np.lexsort((row, u))  # along the rows first, as the other lattices
+    u, u_edge, row = u[order], u_edge[order], row[order]
+    cell = dx * (box.extent[other] / m)
+    share = cell * np.where(u_edge, 0.5, 1.0) * np.where(v_edge[row], 0.5, 1.0)
+    return WallLattice(_axes_to_xy(u, v[row], along), share, dx, np.full(u.size, cell))
+
+
+def run_lattice(domain, n: int, layout: str, jitter: float, seed: int, edges: Mapping[str, str]) -> ParticleSet:
+    """The particle set of a run on the box with these edges: the hexagonal lattice without
+    jitter, when an axis is not periodic, is :func:`hexagonal_wall_lattice` (its ghosts
+    continue it); every other set is :func:`lattice`'s."""
+    periodic = periodic_axes(edges)
+    if layout == "hexagonal" and not jitter and not all(periodic):
+        return hexagonal_wall_lattice(domain, n, periodic)
+    return lattice(domain, n, layout, jitter, seed, periodic)
+
+
 def lattice(domain, n: int, layout: str = "square", jitter: float = 0.0, seed: int = 0,
             periodic: tuple[bool, bool] = (False, False)) -> ParticleSet:
     """n particles along the box's longest side on the ``layout`` lattice, optionally jittered;
@@ -497,7 +576,7 @@ class GhostedSet:
     boundary are one face (call ``apply_operator(..., periodic=False)``)."""
 
     positions: np.ndarray  # (n_total, 2)
-    volume: np.ndarray
+    volume: np.ndarray  # the operator's weights (operator_volumes): a WallLattice's shares are not here
     real: slice
     ghost: np.ndarray  # indices of the ghosts in the full arrays
     mirror: np.ndarray  # the real particle each ghost copies
@@ -562,7 +641,8 @@ def _axis_images(coordinate, lower, upper, depth, kinds, axis):
             parts.append((src, coordinate[src] + (length if end else -length), 3, edge, code))
         else:
             wall = upper if end else lower
-            src = np.nonzero(np.abs(coordinate - wall) < depth)[0]
+            # A particle on the edge (a WallLattice's) is its own image: no ghost, no pair with itself.
+            src = np.nonzero((np.abs(coordinate - wall) < depth) & (coordinate != wall))[0]
             parts.append((src, 2.0 * wall - coordinate[src], 1 + end, edge, code))
     point = np.concatenate([p[0] for p in parts])
     return (point, np.concatenate([p[1] for p in parts]),
@@ -575,8 +655,9 @@ def with_ghosts(particles: ParticleSet, domain, edges: Mapping[str, str], depth:
     Per edge kind: wall, inflow, outflow, transmissive mirror the particles within ``depth``
     across the edge; periodic copies the particles within ``depth`` of the opposite edge,
     shifted by the box's width or height. A corner gets the composition of its two edges'
-    copies (two mirrors: the point reflection; a mirror and a shift; two shifts). Each ghost
-    has its real particle's volume and records the edges it lies beyond, their kinds and
+    copies (two mirrors: the point reflection; a mirror and a shift; two shifts). A particle on
+    a mirrored edge is its own image and has no ghost there. Each ghost has its real
+    particle's operator volume (:func:`operator_volumes`) and records the edges it lies beyond, their kinds and
     outward normals: a wall ghost's momentum is the mirror's with (hu, hv)·n reversed at
     each wall edge (:func:`ghost_momentum`)."""
     box = box_of(domain)
@@ -600,8 +681,8 @@ def with_ghosts(particles: ParticleSet, domain, edges: Mapping[str, str], depth:
     kind = np.stack((images[0][4][xi], images[1][4][yi]), axis=1)
     normal = np.where(edge[:, :, None] >= 0, EDGE_NORMALS[np.maximum(edge, 0)], 0.0)
     side = images[0][2][xi] + 4 * images[1][2][yi]
-    return GhostedSet(np.concatenate((positions, ghost_positions)),
-                      np.concatenate((particles.volume, particles.volume[mirror])),
+    weight = operator_volumes(particles)
+    return GhostedSet(np.concatenate((positions, ghost_positions)), np.concatenate((weight, weight[mirror])),
                       slice(0, n), np.arange(n, n + mirror.size, dtype=np.int64), mirror.astype(np.int64),
                       side.astype(np.int64), edge, kind, normal)
 
@@ -717,7 +798,7 @@ def shepard_sums(ghosted: GhostedSet, pairs: Pairs, kernel, h: float) -> np.ndar
 def setup(domain, edges: Mapping[str, str], n: int, kernel, h_ratio: float, layout: str = "square",
           jitter: float = 0.0, seed: int = 0, name: str = "kernel") -> tuple[GhostedSet, Pairs, float]:
     """Particles, ghosts one support radius deep and the SPH pairs: (ghosted set, pairs, h)."""
-    particles = lattice(domain, n, layout, jitter, seed, periodic_axes(edges))
+    particles = run_lattice(domain, n, layout, jitter, seed, edges)
     h = h_ratio * particles.spacing
     dkernel = kernel_derivative(kernel, h, name)
     ghosted = with_ghosts(particles, domain, edges, kernel.support * h)

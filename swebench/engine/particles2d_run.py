@@ -71,7 +71,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     nb_ptr, nb, nb_w = neighbour_entries(pairs, n)
     flags["NB_WIDTH"] = uniform_width(nb_ptr)
     S = fixed_sums(pairs, z, ghosted.positions.shape[0])
-    ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n)
+    ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n, particles.volume)
     _, values = edge_codes(scene)
     scale = _depth_scale(h0, z0, flags["HX_VARIABLES"])
     t1 = time.perf_counter()
@@ -121,13 +121,14 @@ def _plugins_2d(config, scene, registry) -> tuple[dict, dict]:
 
 def _lattice(config, scene, edges) -> ParticleSet:
     """The run's particle set: ``layout`` "uniform" (square lattice), "jittered" (the square
-    lattice moved by ±jitter Δx) or "hexagonal" (jittered too if jitter > 0)."""
+    lattice moved by ±jitter Δx) or "hexagonal" (jittered too if jitter > 0; without jitter
+    its mirrored edges pass through particles: ``particles2d.run_lattice``)."""
     if config.layout not in LAYOUTS_2D:
         raise ConfigError(f"layout {config.layout!r} on 2D particles (scene {scene.name!r}) is unknown; allowed: "
                           f"{', '.join(LAYOUTS_2D)}")
     lattice, jitters = LAYOUTS_2D[config.layout]
     jitter = (config.jitter or 0.0) if jitters else 0.0
-    return particles2d.lattice(scene.domain, config.n, lattice, jitter, config.seed, particles2d.periodic_axes(edges))
+    return particles2d.run_lattice(scene.domain, config.n, lattice, jitter, config.seed, edges)
 
 
 def neighbour_entries(pairs, n_real: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -183,16 +184,27 @@ def fixed_sums(pairs, z: np.ndarray, size: int) -> np.ndarray:
     return S
 
 
-def inflow_pairs(pairs, ghosted, n_real: int) -> tuple[np.ndarray, np.ndarray]:
-    """The pairs of a real particle with a ghost, and the weight of each in the mass rate
-    into the real set: -2 V_i w_i (X G_h)_p, w_i the pair's signed coefficient at the real
-    particle i (+c_left at L, -c_right at R)."""
+def inflow_pairs(pairs, ghosted, n_real: int, share: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs whose fluxes change the real particles' mass sum_i q_i h_i (q = ``share``,
+    each real particle's part of the box), and the weight of each in its rate: a real particle
+    i with a ghost, -2 q_i w_i (X G_h)_p, w_i the pair's signed coefficient at i (+c_left at L,
+    -c_right at R); two real particles, -2 (q_L c_left - q_R c_right) (X G_h)_p where a share
+    differs from the operator's volume (a WallLattice's edge particles; at a wall these terms
+    cancel the real-ghost ones: docs/numerics.md, section 19)."""
     left_ghost = pairs.left >= n_real
     right_ghost = pairs.right >= n_real
     index = np.nonzero(left_ghost ^ right_ghost)[0]
-    volume = ghosted.volume
-    weight = np.where(left_ghost[index], -2.0 * volume[pairs.right[index]] * -pairs.c_right[index],
-                      -2.0 * volume[pairs.left[index]] * pairs.c_left[index])
+    q = np.concatenate((share, np.zeros(ghosted.volume.size - n_real)))
+    weight = np.where(left_ghost[index], -2.0 * q[pairs.right[index]] * -pairs.c_right[index],
+                      -2.0 * q[pairs.left[index]] * pairs.c_left[index])
+    differs = np.nonzero(share != ghosted.volume[:n_real])[0]
+    if differs.size:  # only a WallLattice's: every other set's shares are its weights
+        partial = np.zeros(ghosted.volume.size, dtype=np.bool_)
+        partial[differs] = True
+        both = np.nonzero(~left_ghost & ~right_ghost & (partial[pairs.left] | partial[pairs.right]))[0]
+        index = np.concatenate((index, both))
+        weight = np.concatenate((weight, -2.0 * (q[pairs.left[both]] * pairs.c_left[both]
+                                                 - q[pairs.right[both]] * pairs.c_right[both])))
     return index.astype(np.int64), weight
 
 
