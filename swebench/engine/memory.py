@@ -144,36 +144,48 @@ class ParticleCounts2D:
     @classmethod
     def estimate(cls, extent, n: int, radius_in_spacings: float, layout: str = "square",
                  jitter: float = 0.0) -> "ParticleCounts2D":
-        """From the lattice (``particles2d.square_lattice`` / ``hexagonal_positions``: n along the
-        longest side at spacing 1, rows stretched to fit) and the support radius in spacings:
+        """From the lattice (``particles2d.square_lattice`` / ``hexagonal_positions``, without
+        jitter ``hexagonal_wall_lattice``: n along the longest side at spacing 1, rows stretched
+        to fit) and the support radius in spacings:
         every real particle has the K lattice neighbours of an interior one (ghosts continue
         the set), the pairs crossing an edge are, per particle along it, the sum of the
         lattice vectors' components across it (in rows), and the ghosts are the rows within
         a radius of each edge and the corners' products."""
         along = 0 if extent[0] >= extent[1] else 1
         other_length = extent[1 - along] / extent[along] * n
-        if layout == "hexagonal":
-            rows = max(2, 2 * round(other_length / math.sqrt(3.0)))
-            offsets = (0.25, 0.75)  # a row's first particle from the side edges, by parity
-        else:
-            rows = max(1, round(other_length))
-            offsets = (0.5, 0.5)
-        dy = other_length / rows
         r = radius_in_spacings
 
         def within(offset, spacing):  # rows k with (k + offset) spacing < r
             return max(0, math.ceil(r / spacing - offset))
 
-        columns = 0.5 * sum(within(o, 1.0) for o in offsets)  # per side edge, averaged over rows
-        lines = within(0.5, dy)  # rows within r of the bottom or top edge
-        ghosts = 2 * rows * columns + 2 * n * lines + 4 * columns * lines
+        if layout == "hexagonal" and not jitter:  # particles on the walls (particles2d.hexagonal_wall_lattice)
+            spacings = max(1, round(2.0 * other_length / math.sqrt(3.0)))
+            dy = other_length / spacings
+            even = np.arange(spacings + 1) % 2 == 0  # even rows: n + 1 particles, two of them on the sides
+            length = np.where(even, n + 1, n)
+            columns = np.where(even, within(1.0, 1.0), within(0.5, 1.0))  # per side, strictly inside
+            lines = within(1.0, dy)  # rows strictly inside within r of the bottom or top edge
+            near = np.r_[1:lines + 1, spacings - lines:spacings]  # those rows' indices
+            ghosts = 2 * columns.sum() + length[near].sum() + 2 * columns[near].sum()
+            rows, real = spacings + 1, int(length.sum())
+        else:
+            if layout == "hexagonal":
+                rows = max(2, 2 * round(other_length / math.sqrt(3.0)))
+                offsets = (0.25, 0.75)  # a row's first particle from the side edges, by parity
+            else:
+                rows = max(1, round(other_length))
+                offsets = (0.5, 0.5)
+            dy = other_length / rows
+            columns = 0.5 * sum(within(o, 1.0) for o in offsets)  # per side edge, averaged over rows
+            lines = within(0.5, dy)  # rows within r of the bottom or top edge
+            ghosts = 2 * rows * columns + 2 * n * lines + 4 * columns * lines
+            real = n * rows
         vectors = lattice_vectors(layout, 1.0, dy, r)
         # Jittered: vectors out to r + 2 sqrt(2) jitter can end up closer than r.
         neighbours = expected_neighbours(lattice_vectors(layout, 1.0, dy, r + 3.0 * jitter), r, jitter)
         across_side = np.sum(vectors[:, 0][vectors[:, 0] > 0])  # in spacings: columns crossed
         across_row = np.sum(vectors[:, 1][vectors[:, 1] > 0]) / dy
-        real = n * rows
-        ghost_pairs = 2 * rows * across_side + 2 * n * across_row
+        ghost_pairs = 2 * rows * across_side + 2 * real / rows * across_row
         entries = real * neighbours
         return cls(real, int(round(ghosts)), int(round((entries + ghost_pairs) / 2)), int(round(entries)),
                    int(round(ghost_pairs)))
