@@ -158,3 +158,16 @@ def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux
         speed, level = at_rest(result)
         assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF, (scene, kernel, speed, level)
         assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
+def test_both_lakes_stay_at_rest_with_the_consistent_operator(scene):
+    """16 x 16, h = 1.5Δx, HLL, cubic spline, 1000 steps (measured |(hu, hv)| 4.6e-16 and 4.8e-16).
+    The island with `upwind`'s present tie rule leaves rest on this set (4.6e-2): the drier side."""
+    average = "upwind-drier-at-rest" if scene == "lake-island-2d" else "upwind"
+    result = run(RunConfig(scene=scene, scheme="sph-wb", n=16, steps=1000, layout="hexagonal", operator="consistent",
+                           h_ratio=1.5, pair_average=average), REG)
+    speed, level = at_rest(result)
+    assert result.status == "ok" and result.diagnostics["closure_defect"] <= 1e-12
+    assert speed <= ROUND_OFF and level <= ROUND_OFF and abs(result.metrics["mass_balance"]) <= ROUND_OFF

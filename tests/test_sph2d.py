@@ -56,8 +56,9 @@ def test_the_immersed_2d_lake_stays_at_rest_on_a_square_lattice_and_mass_is_exac
 
 def test_on_a_hexagonal_lattice_the_lake_stays_at_rest_and_x_bar_stays_near_its_neighbours():
     """The X-bar components along D's +-45 degree directions: at most 1.2 outside the range of
-    the neighbours' X (measured; 184 with the axes' components, whose D_k can vanish)."""
-    result = run2d("lake-immersed-2d", n=12, steps=300, layout="hexagonal", operator="consistent", h_ratio=1.5)
+    the neighbours' X (measured 1.19; 591 with the axes' components, whose D_k can vanish). At
+    h = dx: the loop of tests/test_hexagonal_walls.py (12 neighbours per particle)."""
+    result = run2d("lake-immersed-2d", n=12, steps=300, layout="hexagonal", operator="consistent", h_ratio=1.0)
     speed, level = at_rest(result)
     assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF
     assert result.diagnostics["xbar_max_excursion"] <= 2.0
@@ -130,9 +131,10 @@ def test_the_x_bar_components_along_the_axes_let_round_off_grow_on_the_island():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("layout", ["jittered", "hexagonal"])
-@pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
+@pytest.mark.parametrize("scene, layout", [("lake-immersed-2d", "jittered"), ("lake-island-2d", "jittered"),
+                                           ("lake-immersed-2d", "hexagonal")])
 def test_the_lakes_stay_at_rest_on_irregular_sets_with_the_consistent_operator(scene, layout):
+    # The hexagonal island: tests/test_hexagonal_walls.py (it needs the drier side at a tie there too).
     result = run2d(scene, n=16, steps=1000, layout=layout, jitter=0.3 if layout == "jittered" else 0.0,
                    operator="consistent", h_ratio=1.5)
     speed, level = at_rest(result)

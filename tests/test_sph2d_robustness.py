@@ -7,9 +7,10 @@ lake at rest in docs/numerics.md, section 19 ("What breaks the lake at rest on i
     time step allows for, and round-off grows exponentially (a factor ~2.8 per step) until it
     saturates. Shown with two pair averages that differ from ``upwind`` only at rest (the drier
     side keeps every set at rest; no CFL number does).
-(b) The hexagonal lattice with the raw SPH operator at h = dx: not a time-step instability
-    (smaller steps do not remove it) but round-off amplified by X-bar ~ 1e7 where the kernel
-    sums do not close (near mirrored walls) and X is nearly flat.
+(b) The hexagonal lattice with the raw SPH operator at h = dx, its rows a quarter spacing in
+    from the walls (the set runs used before their walls passed through particles): not a
+    time-step instability (smaller steps do not remove it) but round-off amplified by X-bar ~ 1e7
+    where the kernel sums do not close (near mirrored walls) and X is nearly flat.
 
 Every test compiles a loop combination of its own (dry areas, experimental averages): ``slow``."""
 
@@ -20,6 +21,8 @@ import pytest
 
 from swebench.core.config import RunConfig
 from swebench.core.registry import load_registry
+from swebench.engine import particles2d
+from swebench.engine.particles2d_run import simulate_particles_2d
 from swebench.runner.run import run
 
 ROUND_OFF = 1e-12
@@ -91,13 +94,19 @@ def test_a_smaller_time_step_does_not_keep_every_jittered_island_at_rest():
 
 @pytest.mark.slow
 def test_the_hexagonal_lattice_with_the_sph_operator_is_not_a_time_step_instability():
-    """h = dx, no correction: the closure defect is 0.14 near the mirrored walls, X-bar leaves
-    its neighbours' range by ~1e7, and over the same time (t ~ 9.6) a step 2.25 times smaller
-    leaves |(hu, hv)| far above round-off (measured 2.9e-4 at CFL 0.45, 2.6e-5 at CFL 0.2)."""
+    """h = dx, no correction, on the hexagonal lattice whose rows are a quarter spacing in from
+    the walls (``particles2d.lattice``; runs now put particles on the walls instead, whose ghosts
+    continue the lattice: tests/test_hexagonal_walls.py): the closure defect is 0.14 near the
+    mirrored walls, X-bar leaves its neighbours' range by ~1e7, and over the same time (t ~ 9.6)
+    a step 2.25 times smaller leaves |(hu, hv)| far above round-off (measured 2.9e-4 at CFL 0.45,
+    2.6e-5 at CFL 0.2)."""
     registry = load_registry()
-    hexagonal = dict(scene="lake-immersed-2d", scheme="sph-wb", n=16, layout="hexagonal")
+    scene = registry.get("scene", "lake-immersed-2d").obj
+    quarter_in = particles2d.lattice(scene.domain, 16, "hexagonal")
     for cfl, steps in ((0.45, 1000), (0.2, 2250)):
-        result = run(RunConfig(cfl=cfl, steps=steps, **hexagonal), registry)
+        config = RunConfig(scene="lake-immersed-2d", scheme="sph-wb", n=16, layout="hexagonal", cfl=cfl,
+                           steps=steps).resolve(registry)
+        result = simulate_particles_2d(config, scene, registry, particles=quarter_in)
         assert result.status == "ok" and result.t_reached == pytest.approx(9.65, abs=0.1)
         assert result.diagnostics["closure_defect"] >= 0.1 and result.diagnostics["xbar_max_excursion"] >= 1e6
         assert at_rest(result)[0] >= 1e-6, (cfl, at_rest(result))
