@@ -159,7 +159,7 @@ class ParticleCounts2D:
             return max(0, math.ceil(r / spacing - offset))
 
         if layout == "hexagonal" and not jitter:  # particles on the walls (particles2d.hexagonal_wall_lattice)
-            spacings = max(1, round(2.0 * other_length / math.sqrt(3.0)))
+            spacings = max(1, math.floor(2.0 * other_length / math.sqrt(3.0)))
             dy = other_length / spacings
             even = np.arange(spacings + 1) % 2 == 0  # even rows: n + 1 particles, two of them on the sides
             length = np.where(even, n + 1, n)

@@ -220,7 +220,7 @@ def hexagonal_wall_lattice(domain, n: int, periodic: tuple[bool, bool] = (False,
 
     Along the rows (spacing Δx = L / n) a mirrored side has particles on it in every other row
     (row j's at (i + (j mod 2)/2) Δx: n + 1 particles in even rows, n in odd ones); across them
-    (m ≈ L_other / (Δx √3/2) spacings Δy, stretched to fit) the rows j = 0 ... m lie at j Δy, the
+    (m = floor(L_other / (Δx √3/2)) spacings Δy, stretched to fit) the rows j = 0 ... m lie at j Δy, the
     first and the last on the edges. A periodic axis keeps :func:`hexagonal_lattice`'s
     coordinates (an even number of rows, offsets 1/4 and 3/4). Every particle's Voronoi cell in
     the infinite lattice has the area V = Δx Δy and is symmetric about every mirror line through
@@ -231,7 +231,9 @@ def hexagonal_wall_lattice(domain, n: int, periodic: tuple[bool, bool] = (False,
     along, other = _long_axis(box.extent)
     dx = box.extent[along] / n
     rows = box.extent[other] / (dx * math.sqrt(3.0))  # spacings across the rows: about 2 * this
-    m = max(2, 2 * round(rows)) if periodic[other] else max(1, round(2.0 * rows))
+    # Mirrored: rows stretched apart, never squeezed (dy >= dx sqrt(3)/2): squeezed rows bring the
+    # lattice vectors (±1, ±2 dy) inside 2 dx, 16 neighbours instead of 12 at h = dx (weights ~0).
+    m = max(2, 2 * round(rows)) if periodic[other] else max(1, math.floor(2.0 * rows))
     if periodic[other]:  # the periodic lattice's rows, at (j + 1/2) dy
         v, v_edge = box.lower[other] + (np.arange(m) + 0.5) * (box.extent[other] / m), np.zeros(m, dtype=np.bool_)
     else:
