@@ -8,6 +8,9 @@ of ``build_pairs``), so ``apply_operator`` and ``operator_defects`` take them un
 
 - :func:`square_lattice`, :func:`hexagonal_lattice`, :func:`jittered`, :func:`polygon_set`:
   particles and their Voronoi volumes, which add up to the area to round-off;
+  :func:`hexagonal_wall_lattice` (what :func:`run_lattice` gives a hexagonal run in a box with
+  mirrored edges): its mirror lines on those edges, each particle's share of the box and its
+  weight in the operator's sums apart (:class:`WallLattice`);
 - :func:`with_ghosts`: mirrored (wall, inflow, outflow, transmissive) or shifted (periodic)
   copies one support radius deep beyond each edge of the box, corners included;
 - :func:`build_pairs`: the neighbour search (``scipy.spatial.cKDTree``) and kernel
@@ -220,8 +223,8 @@ def hexagonal_wall_lattice(domain, n: int, periodic: tuple[bool, bool] = (False,
 
     Along the rows (spacing Δx = L / n) a mirrored side has particles on it in every other row
     (row j's at (i + (j mod 2)/2) Δx: n + 1 particles in even rows, n in odd ones); across them
-    (m = floor(L_other / (Δx √3/2)) spacings Δy, stretched to fit) the rows j = 0 ... m lie at j Δy, the
-    first and the last on the edges. A periodic axis keeps :func:`hexagonal_lattice`'s
+    (m = floor(L_other / (Δx √3/2)) spacings Δy, stretched to fit) the rows j = 0 ... m lie at
+    j Δy, the first and the last on the edges. A periodic axis keeps :func:`hexagonal_lattice`'s
     coordinates (an even number of rows, offsets 1/4 and 3/4). Every particle's Voronoi cell in
     the infinite lattice has the area V = Δx Δy and is symmetric about every mirror line through
     it, so the cells clipped to the box are V, V/2 on an edge and V/4 at a corner, exactly
@@ -242,7 +245,7 @@ def hexagonal_wall_lattice(domain, n: int, periodic: tuple[bool, bool] = (False,
     u = np.concatenate([c for c, _ in u_rows])
     u_edge = np.concatenate([e for _, e in u_rows])
     row = np.repeat(np.arange(v.size), [c.size for c, _ in u_rows])
-    order = np.lexsort((row, u))  # along the rows first, as the other lattices
+    order = np.lexsort((row, u))  # by the coordinate along the rows, then by row: as the other lattices
     u, u_edge, row = u[order], u_edge[order], row[order]
     cell = dx * (box.extent[other] / m)
     share = cell * np.where(u_edge, 0.5, 1.0) * np.where(v_edge[row], 0.5, 1.0)
@@ -659,8 +662,8 @@ def with_ghosts(particles: ParticleSet, domain, edges: Mapping[str, str], depth:
     shifted by the box's width or height. A corner gets the composition of its two edges'
     copies (two mirrors: the point reflection; a mirror and a shift; two shifts). A particle on
     a mirrored edge is its own image and has no ghost there. Each ghost has its real
-    particle's operator volume (:func:`operator_volumes`) and records the edges it lies beyond, their kinds and
-    outward normals: a wall ghost's momentum is the mirror's with (hu, hv)·n reversed at
+    particle's operator volume (:func:`operator_volumes`) and records the edges it lies
+    beyond, their kinds and outward normals: a wall ghost's momentum is the mirror's with (hu, hv)·n reversed at
     each wall edge (:func:`ghost_momentum`)."""
     box = box_of(domain)
     kinds = _edge_kinds(edges)
