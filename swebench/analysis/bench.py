@@ -280,7 +280,7 @@ def setup_2d_costs(registry, sizes=SETUP_2D_SIZES, layouts=tuple(SETUP_2D_LAYOUT
             best = None
             for _ in range(repeat):
                 clock, wall = [_cpu_times()], time.perf_counter()
-                particles = p2.lattice(unit, n, lattice, jitter)
+                particles = p2.run_lattice(unit, n, lattice, jitter, 0, walls)  # the set a run uses
                 clock.append(_cpu_times())
                 radius = kernel.support * SETUP_2D_H_RATIO * particles.spacing
                 ghosted = p2.with_ghosts(particles, unit, walls, radius)
