@@ -137,12 +137,9 @@ def test_the_lakes_stay_at_rest_on_irregular_sets_with_the_consistent_operator(s
                    operator="consistent", h_ratio=1.5)
     speed, level = at_rest(result)
     assert result.status == "ok" and result.diagnostics["closure_defect"] <= 1e-12
-    if scene == "lake-island-2d" and layout == "jittered":
-        # Exact after a step, but round-off grows at the jittered shoreline (docs/numerics.md,
-        # "The hybrid scheme in two dimensions"): measured 6.0e-2 at 1000 steps.
-        assert speed > 1e-6
-    else:
-        assert speed <= ROUND_OFF and level <= ROUND_OFF
+    # The jittered island too, since the upwind average takes the drier side at a tie
+    # (docs/numerics.md, section 19; seeds 0-3 in tests/test_sph2d_robustness.py).
+    assert speed <= ROUND_OFF and level <= ROUND_OFF
 
 
 def rotated_lattice(n: int, degrees: float) -> ParticleSet:

@@ -1,19 +1,23 @@
 """Robustness of sph-wb on irregular 2D particle sets: the causes of the two departures from the
 lake at rest in docs/numerics.md, section 19 ("What breaks the lake at rest on irregular sets").
 
-(a) The ±30 % jittered island with the consistent operator: at rest f_h = ±round-off, so the
-    upwind pair average takes either side's X; where it takes the wetter side of a shoreline
-    pair, the near-dry particle's momentum is coupled X_ij / X_i times more strongly than the
-    time step allows for, and round-off grows exponentially (a factor ~2.8 per step) until it
-    saturates. Shown with two pair averages that differ from ``upwind`` only at rest (the drier
-    side keeps every set at rest; no CFL number does).
-(b) The hexagonal lattice with the raw SPH operator at h = dx: not a time-step instability
-    (smaller steps do not remove it) but round-off amplified by X-bar ~ 1e7 where the kernel
-    sums do not close (near mirrored walls) and X is nearly flat.
+(a) The +-30 % jittered island with the consistent operator: at rest f_h = +-round-off, so a pair
+    average that follows f_h's sign takes either side's X; where it takes the wetter side of a
+    shoreline pair, the near-dry particle's momentum is coupled X_ij / X_i times more strongly
+    than the time step allows for, and round-off grows exponentially until it saturates. The
+    built-in ``upwind`` average takes the drier side at such a tie (plugins/averages.py) and
+    keeps every set at rest; two averages of this file that differ from it only at ties (the
+    sign alone, the rule before; the wetter side) show the cause, and that no CFL number cures it.
+(b) The hexagonal lattice with the raw SPH operator at h = dx, immersed lake: X-bar reaches ~1e5
+    outside its neighbours' range where the kernel sums do not close (near mirrored walls) and
+    X is nearly flat, but the lake stays at rest with the tie rule; following f_h's sign it
+    leaves rest at any time step tried.
 
 Every test compiles a loop combination of its own (dry areas, experimental averages): ``slow``."""
 
 from __future__ import annotations
+
+import inspect
 
 import numpy as np
 import pytest
@@ -25,28 +29,35 @@ from swebench.runner.run import run
 ROUND_OFF = 1e-12
 JITTERED_ISLAND = dict(scene="lake-island-2d", scheme="sph-wb", n=16, steps=1000, layout="jittered", jitter=0.3,
                        operator="consistent", h_ratio=1.5)
+# The built-in average's tie band (f_h^2 <= TIE_SQUARED_G max(H_L, H_R)^3), for the comparisons.
+TIE_SQUARED_G = inspect.getmodule(load_registry().get("average", "upwind").obj).TIE_SQUARED_G
 
 
-def upwind_drier_at_rest(f_h, x_l, H_l, x_r, H_r):
-    """``upwind``, except that a mass flux at round-off (|f_h| <= 1e-13) takes the drier side."""
-    if abs(f_h) <= 1e-13:
-        if x_l <= x_r:
-            return x_l, (H_l if x_l > 0.0 else H_r)
-        return x_r, (H_r if x_r > 0.0 else H_l)
+def upwind_by_sign(f_h, x_l, H_l, x_r, H_r):
+    """The upwind average without its tie rule (the rule before): left if f_h > 0, else right."""
     if f_h > 0.0:
         return x_l, (H_l if x_l > 0.0 else H_r)
     return x_r, (H_r if x_r > 0.0 else H_l)
 
 
-def upwind_wetter_at_rest(f_h, x_l, H_l, x_r, H_r):
-    """``upwind``, except that a mass flux at round-off (|f_h| <= 1e-13) takes the wetter side."""
-    if abs(f_h) <= 1e-13:
-        if x_l >= x_r:
-            return x_l, (H_l if x_l > 0.0 else H_r)
-        return x_r, (H_r if x_r > 0.0 else H_l)
-    if f_h > 0.0:
+def upwind_wetter_at_ties(f_h, x_l, H_l, x_r, H_r):
+    """``upwind``, except that a tie takes the wetter side instead of the drier one."""
+    H_max = max(H_l, H_r)
+    if f_h * f_h <= TIE_SQUARED_G * H_max * H_max * H_max:
+        left = x_l >= x_r
+    else:
+        left = f_h > 0.0
+    if left:
         return x_l, (H_l if x_l > 0.0 else H_r)
     return x_r, (H_r if x_r > 0.0 else H_l)
+
+
+def with_comparisons():
+    """The installed plugins and the two comparison averages."""
+    registry = load_registry()
+    for name, func in (("upwind-by-sign", upwind_by_sign), ("upwind-wetter-at-ties", upwind_wetter_at_ties)):
+        registry.add_average(name, func, role="pair", reference="a comparison of this test", upwind=True)
+    return registry
 
 
 def at_rest(result, level=0.5):
@@ -62,42 +73,45 @@ def jittered_island_at_rest(registry, seed, pair_average="upwind", cfl=0.45):
 
 
 @pytest.mark.slow
-def test_the_jittered_island_breaks_rest_where_the_upwind_average_takes_the_wetter_side_at_rest():
-    """Four jittered sets (seeds 0-3): the upwind average leaves rest on two of them; taking the
-    drier side of a pair whose mass flux is round-off keeps all four at rest, taking the wetter
-    side breaks rest as the upwind average does."""
-    registry = load_registry()
-    for name, func in (("upwind-drier-at-rest", upwind_drier_at_rest), ("upwind-wetter-at-rest", upwind_wetter_at_rest)):
-        registry.add_average(name, func, role="pair", reference="an experiment of this test", upwind=True)
+def test_the_upwind_average_keeps_every_jittered_island_at_rest():
+    """The issue's target: seeds 0-3, 1000 steps, <= 1e-12 in |(hu, hv)| and |h - max(H - Z, 0)|
+    (measured <= 8.2e-16 and <= 1.7e-16). Following f_h's sign alone, two of the four leave
+    rest (measured 5.8e-2 and 6.0e-6 in |(hu, hv)|), and so does taking the wetter side at ties
+    (seed 0)."""
+    registry = with_comparisons()
     upwind = [jittered_island_at_rest(registry, seed) for seed in range(4)]
-    drier = [jittered_island_at_rest(registry, seed, "upwind-drier-at-rest") for seed in range(4)]
-    wetter = jittered_island_at_rest(registry, 0, "upwind-wetter-at-rest")
-    # Measured max |(hu, hv)|: upwind 5.4e-2, 4.2e-16, 8.1e-6, 5.8e-16; drier side <= 1.0e-15;
-    # wetter side (seed 0) 6.3e-2.
-    assert all(max(m) <= ROUND_OFF for m in drier), drier
-    assert upwind[0][0] >= 1e-3 and upwind[2][0] >= 1e-6 and wetter[0] >= 1e-3, (upwind, wetter)
+    by_sign = [jittered_island_at_rest(registry, seed, "upwind-by-sign") for seed in range(4)]
+    wetter = jittered_island_at_rest(registry, 0, "upwind-wetter-at-ties")
+    assert all(max(m) <= ROUND_OFF for m in upwind), upwind
+    assert by_sign[0][0] >= 1e-3 and by_sign[2][0] >= 1e-6 and wetter[0] >= 1e-3, (by_sign, wetter)
 
 
 @pytest.mark.slow
-def test_a_smaller_time_step_does_not_keep_every_jittered_island_at_rest():
+def test_a_smaller_time_step_does_not_keep_every_jittered_island_at_rest_without_the_tie_rule():
     """The growth is a time-step instability of a near-dry particle coupled to a wetter one, but
-    no CFL number is safe for every set: CFL 0.35 keeps seed 0 at rest (0.4 does not), while
-    seed 2 leaves rest at 0.35 too."""
-    registry = load_registry()
-    assert max(jittered_island_at_rest(registry, 0, cfl=0.35)) <= ROUND_OFF  # measured 6.5e-16
-    assert jittered_island_at_rest(registry, 0, cfl=0.4)[0] >= 1e-3  # measured 5.5e-2
-    assert jittered_island_at_rest(registry, 2, cfl=0.35)[0] >= 1e-6  # measured 2.3e-5
+    no CFL number is safe for every set: following f_h's sign alone, CFL 0.4 keeps seed 0 at
+    rest (0.45 does not), while seed 2 leaves rest at 0.3 too (at rest only at 0.2)."""
+    registry = with_comparisons()
+    assert max(jittered_island_at_rest(registry, 0, "upwind-by-sign", cfl=0.4)) <= ROUND_OFF  # measured 6.5e-16
+    assert jittered_island_at_rest(registry, 0, "upwind-by-sign", cfl=0.45)[0] >= 1e-3  # measured 5.8e-2
+    assert jittered_island_at_rest(registry, 2, "upwind-by-sign", cfl=0.3)[0] >= 1e-6  # measured 4.2e-5
 
 
 @pytest.mark.slow
-def test_the_hexagonal_lattice_with_the_sph_operator_is_not_a_time_step_instability():
-    """h = dx, no correction: the closure defect is 0.14 near the mirrored walls, X-bar leaves
-    its neighbours' range by ~1e7, and over the same time (t ~ 9.6) a step 2.25 times smaller
-    leaves |(hu, hv)| far above round-off (measured 2.9e-4 at CFL 0.45, 2.6e-5 at CFL 0.2)."""
-    registry = load_registry()
+def test_the_hexagonal_immersed_lake_with_the_sph_operator_is_kept_at_rest_by_the_tie_rule():
+    """h = dx, no correction: the closure defect is 0.14 near the mirrored walls and X-bar leaves
+    its neighbours' range by ~1e5, yet the upwind average keeps the lake at rest (measured
+    1.2e-15 at CFL 0.45 and 0.2). Following f_h's sign alone it leaves rest, at either time step
+    over the same time (t ~ 9.7; measured 2.9e-4 at CFL 0.45, 2.6e-5 at 0.2): the ties, not the
+    time step, let round-off grow (X-bar's excursion then reaches ~1e7)."""
+    registry = with_comparisons()
     hexagonal = dict(scene="lake-immersed-2d", scheme="sph-wb", n=16, layout="hexagonal")
     for cfl, steps in ((0.45, 1000), (0.2, 2250)):
-        result = run(RunConfig(cfl=cfl, steps=steps, **hexagonal), registry)
-        assert result.status == "ok" and result.t_reached == pytest.approx(9.65, abs=0.1)
-        assert result.diagnostics["closure_defect"] >= 0.1 and result.diagnostics["xbar_max_excursion"] >= 1e6
-        assert at_rest(result)[0] >= 1e-6, (cfl, at_rest(result))
+        tie, by_sign = (run(RunConfig(cfl=cfl, steps=steps, pair_average=average, **hexagonal), registry)
+                        for average in ("upwind", "upwind-by-sign"))
+        for result in (tie, by_sign):
+            assert result.status == "ok" and result.t_reached == pytest.approx(9.65, abs=0.1)
+        assert tie.diagnostics["closure_defect"] >= 0.1 and tie.diagnostics["xbar_max_excursion"] >= 1e4
+        assert max(at_rest(tie)) <= ROUND_OFF, (cfl, at_rest(tie))
+        assert at_rest(by_sign)[0] >= 1e-6, (cfl, at_rest(by_sign))
+        assert by_sign.diagnostics["xbar_max_excursion"] >= 1e6

@@ -16,6 +16,20 @@ import math
 import numba
 import numpy as np
 
+# The upwind pair average's tie band, to the bit (plugins/averages.py, ``upwind_pair``): a
+# mass flux with f_h^2 <= 1e-24 * 9.81 * max(H_L, H_R)^3 is round-off and takes the drier side.
+TIE_SQUARED_G = 1e-12 * 1e-12 * 9.81
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def upwind_takes_left(f_h, Xl, Hl, Xr, Hr):
+    """Whether the upwind pair average takes the left side: the side the mass flux leaves, or
+    the drier side (smaller X, then smaller H) where f_h is a tie."""
+    H_max = max(Hl, Hr)
+    if f_h * f_h <= TIE_SQUARED_G * H_max * H_max * H_max:
+        return Xl < Xr or (Xl == Xr and Hl <= Hr)
+    return f_h > 0.0
+
 
 @numba.njit(cache=True, error_model="numpy")
 def _scratch(z):
@@ -62,10 +76,11 @@ def _faces(hg, qg, zg, g, fh, fq, xf, Hf):
         else:
             f1 = (sr * f1l - sl * f1r + sl * sr * (Hr - Hl)) / (sr - sl)
             f2 = (sr * f2l - sl * f2r + sl * sr * (wr - wl)) / (sr - sl)
-        if f1 > 0.0:
-            x, H = hl / Hl, Hl
+        xl, xr = hl / Hl, hr / Hr
+        if upwind_takes_left(f1, xl, Hl, xr, Hr):
+            x, H = xl, Hl
         else:
-            x, H = hr / Hr, Hr
+            x, H = xr, Hr
         fh[f] = x * f1
         fq[f] = x * f2
         xf[f] = x
@@ -129,8 +144,9 @@ def fused_sph_nearest(h, q, z, w_minus, w_plus, steps, g, cfl, q_in, h_out):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _hll_upwind_face(Hl, Hr, Xl, Xr, ul, ur, vl, vr, cl, cr, g):
     """HLL (Davis speeds) on W = (H, H u_n) from the normal velocities u and the sound speeds c,
-    the tangential velocity v upwind: (X f_h, X f_n, X f_t, X, H) with (X, H) of the side the
-    mass flux leaves."""
+    the tangential velocity v upwind: (X f_h, X f_n, X f_t, X, H) with (X, H) of the upwind
+    pair average (the side the mass flux leaves, the drier one at a tie) and v of the side the
+    mass flux leaves (the flux's own choice, ``_rotated_flux.py``)."""
     sl = min(ul - cl, ur - cr)
     sr = max(ul + cl, ur + cr)
     wl, wr = Hl * ul, Hr * ur
@@ -142,9 +158,10 @@ def _hll_upwind_face(Hl, Hr, Xl, Xr, ul, ur, vl, vr, cl, cr, g):
         inv = 1.0 / (sr - sl)
         f1 = (sr * wl - sl * wr + sl * sr * (Hr - Hl)) * inv
         f2 = (sr * (wl * ul + 0.5 * g * Hl * Hl) - sl * (wr * ur + 0.5 * g * Hr * Hr) + sl * sr * (wr - wl)) * inv
-    if f1 > 0.0:
-        return Xl * f1, Xl * f2, Xl * (f1 * vl), Xl, Hl
-    return Xr * f1, Xr * f2, Xr * (f1 * vr), Xr, Hr
+    f_t = f1 * vl if f1 > 0.0 else f1 * vr
+    if upwind_takes_left(f1, Xl, Hl, Xr, Hr):
+        return Xl * f1, Xl * f2, Xl * f_t, Xl, Hl
+    return Xr * f1, Xr * f2, Xr * f_t, Xr, Hr
 
 
 @numba.njit(cache=True, error_model="numpy")
