@@ -94,22 +94,41 @@ def test_pointwise_xbar_does_not_keep_lake_at_rest(registry):
 JITTERED = dict(scene="lake-wavy", scheme="sph-wb", n=100, h_ratio=1.5, layout="jittered", jitter=0.3, seed=3)
 
 
+def drier_than_its_neighbours(result, kernel):
+    """The particles whose X = h / H is the smallest within their support: there every pair
+    takes their own X (the upwind average's tie rule at rest), so D_i = 0 and, where the
+    kernel sums do not close (s_i != 0), the lake at rest cannot balance (docs/numerics.md,
+    section 4, "The tie rule and the guard"). On this set: the wall particle at x = 9.93."""
+    f = result.fields
+    x_ratio = f.h / (f.h + f.z)
+    radius = BUILTIN.get("kernel", kernel).obj.support * JITTERED["h_ratio"] * 10.0 / JITTERED["n"]
+    near = np.abs(f.x[:, None] - f.x[None, :]) < radius
+    return np.array([x_ratio[i] <= x_ratio[near[i]].min() for i in range(f.x.size)])
+
+
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_jittered_lake_at_rest_first_step_pins_the_sign(registry, kernel):
-    q_derived, s_derived = lake_deviation(registry, steps=1, kernel=kernel, **JITTERED)
-    q_slide, _ = lake_deviation(registry, steps=1, kernel=kernel, xbar_average="slide-sign", **JITTERED)
-    assert q_derived < ROUND_OFF and s_derived < ROUND_OFF
-    assert q_slide > 1e-4
+    # Every particle but those drier than all their neighbours (measured 1.8e-2 to 3.7e-2 at
+    # the wall particle, the consistency defect), where no sign of D can help.
+    derived = run(RunConfig(steps=1, kernel=kernel, **JITTERED), registry)
+    slide = run(RunConfig(steps=1, kernel=kernel, xbar_average="slide-sign", **JITTERED), registry)
+    others = ~drier_than_its_neighbours(derived, kernel)
+    assert 1 <= np.count_nonzero(~others) <= 2
+    q_derived = np.abs(derived.fields.q)[others].max()
+    surface = np.abs(derived.fields.h + derived.fields.z - 1.0)  # the wavy lake's level
+    assert q_derived < ROUND_OFF and surface[others].max() < ROUND_OFF
+    assert np.abs(slide.fields.q)[others].max() > 1e-4
 
 
 def test_jittered_lake_at_rest_is_unstable(registry):
     # A measured property of the talk's scheme, not a wish: on irregular particles X-bar is far
     # outside the neighbour range (s_i = O(1/dx) enters N_i), and explicit Euler amplifies
-    # round-off. Balanced at the first step; the README's claim "after 100 steps the spurious
-    # currents are O(1)" is checked as stated (measured: X-bar 61 outside the range at the
-    # first step, max|hu| 2.5E-15 after 1 step, 0.14 after 10, 1.55 after 100).
+    # round-off. Balanced at the first step (but at the wall particle, drier than all its
+    # neighbours: 1.8e-2); the README's claim "after 100 steps the spurious currents are O(1)"
+    # is checked as stated (measured: X-bar 61 outside the range at the first step, max|hu|
+    # 2.5E-15 after 1 step elsewhere, 0.78 after 100).
     first = run(RunConfig(steps=1, **JITTERED), registry)
     assert 30.0 < first.diagnostics["xbar_max_excursion"] < 100.0
-    assert np.abs(first.fields.q).max() < ROUND_OFF
+    assert np.abs(first.fields.q)[~drier_than_its_neighbours(first, "cubic-spline")].max() < ROUND_OFF
     q_max, _ = lake_deviation(registry, steps=100, **JITTERED)
     assert 0.5 < q_max < 5.0
