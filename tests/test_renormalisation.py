@@ -11,7 +11,7 @@ from swebench.engine.particles import build_pairs, lattice, renormalised, with_g
 from swebench.core.errors import ConfigError
 from swebench.runner.run import run
 
-from test_well_balanced import JITTERED, ROUND_OFF, lake_deviation
+from test_well_balanced import JITTERED, ROUND_OFF, drier_than_its_neighbours, lake_deviation
 
 
 def _dam_break_pairs(registry, kernel, h_ratio, layout, jitter):
@@ -65,8 +65,12 @@ def test_renormalised_scheme_keeps_the_lake_at_rest(registry):
     q_max, surface = lake_deviation(registry, scene="lake-emerged", scheme="sph-wb", n=80, h_ratio=1.5,
                                     renormalise=True)
     assert q_max < ROUND_OFF and surface < ROUND_OFF
-    q_first, s_first = lake_deviation(registry, steps=1, renormalise=True, **JITTERED)
-    assert q_first < ROUND_OFF and s_first < ROUND_OFF
+    # On the jittered lake, every particle after one step but the wall particle, drier than all
+    # its neighbours (test_well_balanced.py: the upwind tie rule's D_i = 0 where s_i != 0).
+    first = run(RunConfig(steps=1, renormalise=True, **JITTERED), registry)
+    others = ~drier_than_its_neighbours(first, "cubic-spline")
+    assert np.abs(first.fields.q)[others].max() < ROUND_OFF
+    assert np.abs(first.fields.h + first.fields.z - 1.0)[others].max() < ROUND_OFF
 
 
 def test_renormalisation_loses_conservation_on_jittered_particles(registry):
