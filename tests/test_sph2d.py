@@ -117,14 +117,23 @@ def test_both_2d_lakes_stay_at_rest_for_1000_steps_with_every_kernel(flux):
 @pytest.mark.slow
 def test_the_x_bar_components_along_the_axes_let_round_off_grow_on_the_island():
     """The axes' frame: D_x nearly vanishes on the island's centre line x = 1/2 (between two
-    columns at n = 16), X-bar_x is far outside its neighbours' range and round-off grows to
-    3.9e-2 in 1000 steps; D's +-45 degree frame keeps the lake at rest."""
-    config = RunConfig(scene="lake-island-2d", scheme="sph-wb", n=16, steps=1000).resolve(REG)
-    scene = REG.get("scene", "lake-island-2d").obj
-    axes = simulate_particles_2d(config, scene, REG, xbar_frame="axes")
-    gradient = simulate_particles_2d(config, scene, REG)
+    columns at n = 16). With X_ij from the sign of f_h alone (the upwind average before its tie
+    rule), X-bar_x is far outside its neighbours' range (1.1e3) and round-off grows to 3.9e-2 in
+    1000 steps, while D's +-45 degree frame keeps the lake at rest. With the tie rule both frames
+    keep it (measured 4.3e-16 along the axes, X-bar in its neighbours' range)."""
+    from test_sph2d_robustness import with_comparisons
+
+    registry = with_comparisons()
+    scene = registry.get("scene", "lake-island-2d").obj
+    by_sign = RunConfig(scene="lake-island-2d", scheme="sph-wb", n=16, steps=1000,
+                        pair_average="upwind-by-sign").resolve(registry)
+    axes = simulate_particles_2d(by_sign, scene, registry, xbar_frame="axes")
+    gradient = simulate_particles_2d(by_sign, scene, registry)
     assert max(at_rest(axes)) >= 1e-3 and axes.diagnostics["xbar_max_excursion"] >= 100.0
     assert max(at_rest(gradient)) <= ROUND_OFF and gradient.diagnostics["xbar_max_excursion"] <= 0.1
+    config = RunConfig(scene="lake-island-2d", scheme="sph-wb", n=16, steps=1000).resolve(REG)
+    tie_axes = simulate_particles_2d(config, scene, REG, xbar_frame="axes")
+    assert max(at_rest(tie_axes)) <= ROUND_OFF and tie_axes.diagnostics["xbar_max_excursion"] <= 0.1
     with pytest.raises(ConfigError, match="xbar_frame 'polar' is unknown; allowed: gradient, axes"):
         simulate_particles_2d(config, scene, REG, xbar_frame="polar")
 
@@ -157,12 +166,13 @@ def rotated_lattice(n: int, degrees: float) -> ParticleSet:
 
 @pytest.mark.slow
 def test_the_lake_at_rest_on_a_lattice_rotated_by_30_degrees():
-    """Pairs whose normals are off the axes: exact after one step with either operator; over
-    1000 steps the consistent operator keeps round-off (with the SPH operator, whose closure
-    defect s_i is not 0 at the walls, it grows: 1.8e-7 at h = 1.5 dx, 5.2e-5 at h = dx)."""
+    """Pairs whose normals are off the axes: exact after one step with either operator, and over
+    1000 steps with either (measured 5.7e-16 consistent, 7.5e-16 sph). With the SPH operator,
+    whose closure defect s_i is not 0 at the walls, it grew before the upwind average's tie
+    rule (1.8e-7 at h = 1.5 dx, 5.2e-5 at h = dx; docs/numerics.md, section 19)."""
     particles = rotated_lattice(16, 30.0)
     measured = {}
-    for operator, steps in (("sph", 1), ("consistent", 1), ("consistent", 1000)):
+    for operator, steps in (("sph", 1), ("consistent", 1), ("consistent", 1000), ("sph", 1000)):
         config = RunConfig(scene="lake-immersed-2d", scheme="sph-wb", n=16, steps=steps, operator=operator,
                            h_ratio=1.5).resolve(REG)
         scene = REG.get("scene", "lake-immersed-2d").obj

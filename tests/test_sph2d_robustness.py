@@ -75,7 +75,7 @@ def jittered_island_at_rest(registry, seed, pair_average="upwind", cfl=0.45):
 @pytest.mark.slow
 def test_the_upwind_average_keeps_every_jittered_island_at_rest():
     """The issue's target: seeds 0-3, 1000 steps, <= 1e-12 in |(hu, hv)| and |h - max(H - Z, 0)|
-    (measured <= 8.2e-16 and <= 1.7e-16). Following f_h's sign alone, two of the four leave
+    (measured <= 7.3e-16 and <= 1.7e-16). Following f_h's sign alone, two of the four leave
     rest (measured 5.8e-2 and 6.0e-6 in |(hu, hv)|), and so does taking the wetter side at ties
     (seed 0)."""
     registry = with_comparisons()
