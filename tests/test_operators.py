@@ -169,7 +169,7 @@ def test_consistent_operator_keeps_the_lake_at_rest_on_jittered_particles(regist
     q_max, surface = lake_deviation(registry, steps=1000, scene=scene, scheme="sph-wb", n=100, h_ratio=1.5,
                                     operator="consistent", **JIT30)
     assert q_max <= 1e-12 and surface <= 1e-12
-    # The raw SPH operator amplifies round-off there (measured |q| 0.12 and 1.3 after 1000 steps).
+    # The raw SPH operator amplifies round-off there (measured |q| 0.14 and 4.9 after 1000 steps).
     q_raw, _ = lake_deviation(registry, steps=1000, scene=scene, scheme="sph-wb", n=100, h_ratio=1.5, **JIT30)
     assert q_raw > 1e-3
 
