@@ -98,7 +98,7 @@ def drier_than_its_neighbours(result, kernel):
     """The particles whose X = h / H is the smallest within their support: there every pair
     takes their own X (the upwind average's tie rule at rest), so D_i = 0 and, where the
     kernel sums do not close (s_i != 0), the lake at rest cannot balance (docs/numerics.md,
-    section 4, "The tie rule and the guard"). On this set: the wall particle at x = 9.93."""
+    section 4, "What the tie rule costs"). On this set: the wall particle at x = 9.93."""
     f = result.fields
     x_ratio = f.h / (f.h + f.z)
     radius = BUILTIN.get("kernel", kernel).obj.support * JITTERED["h_ratio"] * 10.0 / JITTERED["n"]
