@@ -15,7 +15,6 @@ import itertools
 
 import numpy as np
 import pytest
-from test_sph2d_robustness import upwind_drier_at_rest
 
 from swebench.core.config import RunConfig
 from swebench.core.geometry import Domain
@@ -27,10 +26,6 @@ from swebench.engine.particles2d_run import simulate_particles_2d
 from swebench.runner.run import run
 
 REG = load_registry()
-# The upwind average with the drier side at a round-off mass flux (tests/test_sph2d_robustness.py):
-# the island needs it on any set until plugins/averages.py's tie rule takes the drier side.
-REG.add_average("upwind-drier-at-rest", upwind_drier_at_rest, role="pair", reference="tests/test_sph2d_robustness.py",
-                upwind=True)
 KERNELS_2D = sorted(e.name for e in REG.entries("kernel") if 2 in e.obj.normalisation)
 BOX = Domain((0.0, 0.0), (1.0, 0.6))
 WALLS = dict(left="wall", right="wall", bottom="wall", top="wall")
@@ -149,13 +144,13 @@ def test_mass_in_the_shares_is_conserved_and_wall_particles_keep_no_normal_momen
 @pytest.mark.parametrize("flux", ["hll", "roe", "rusanov"])
 def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux):
     """16 x 16, h = Δx, 1000 steps (measured |(hu, hv)| <= 9.1e-16, |h + Z - H| <= 2.8e-16). The
-    island with the drier side at a round-off mass flux: `upwind`'s present tie rule breaks it on
-    this set as on jittered ones (measured 8.2e-5, HLL, cubic spline; section 19)."""
+    island needs the upwind average's tie rule (the drier side at a round-off mass flux; with the
+    sign alone it left rest on this set: 8.2e-5, HLL, cubic spline; section 19)."""
     for kernel, scene in itertools.product(KERNELS_2D, ("lake-immersed-2d", "lake-island-2d")):
-        average = "upwind-drier-at-rest" if scene == "lake-island-2d" else "upwind"
         result = run(RunConfig(scene=scene, scheme="sph-wb", n=16, steps=1000, layout="hexagonal", kernel=kernel,
-                               flux=flux, pair_average=average), REG)
+                               flux=flux), REG)
         speed, level = at_rest(result)
+        print(flux, scene, kernel, f"{speed:.2g} {level:.2g}")
         assert result.status == "ok" and speed <= ROUND_OFF and level <= ROUND_OFF, (scene, kernel, speed, level)
         assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
 
@@ -164,10 +159,10 @@ def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux
 @pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
 def test_both_lakes_stay_at_rest_with_the_consistent_operator(scene):
     """16 x 16, h = 1.5Δx, HLL, cubic spline, 1000 steps (measured |(hu, hv)| 4.6e-16 and 4.8e-16).
-    The island with `upwind`'s present tie rule leaves rest on this set (4.6e-2): the drier side."""
-    average = "upwind-drier-at-rest" if scene == "lake-island-2d" else "upwind"
+    The island needs the upwind average's tie rule (with the sign alone: 4.6e-2)."""
     result = run(RunConfig(scene=scene, scheme="sph-wb", n=16, steps=1000, layout="hexagonal", operator="consistent",
-                           h_ratio=1.5, pair_average=average), REG)
+                           h_ratio=1.5), REG)
     speed, level = at_rest(result)
+    print(scene, f"{speed:.2g} {level:.2g}")
     assert result.status == "ok" and result.diagnostics["closure_defect"] <= 1e-12
     assert speed <= ROUND_OFF and level <= ROUND_OFF and abs(result.metrics["mass_balance"]) <= ROUND_OFF
