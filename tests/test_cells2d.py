@@ -439,8 +439,8 @@ def test_the_lake_at_rest_2d_study_runs_both_schemes_and_every_flux(tmp_path):
     out = tmp_path / "rows.csv"
     assert main(["run", str(study), "-q", "-o", str(out), "--results", str(tmp_path / "store")]) == 0
     rows = pd.read_csv(out)
-    # FV x 2, sph-wb: 2 lakes each; sph-wb on the hexagonal lattice: the immersed lake
-    assert len(rows) == (3 * 2 + 1) * len(FLUXES) and set(rows["dimension"]) == {2}
+    # FV x 2, sph-wb on the square and on the hexagonal lattice: 2 lakes each
+    assert len(rows) == 4 * 2 * len(FLUXES) and set(rows["dimension"]) == {2}
     assert (rows["status"] == "ok").all() and rows["linf_q"].max() <= ROUND_OFF and rows["linf_h"].max() <= ROUND_OFF
 
 

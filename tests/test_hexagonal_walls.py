@@ -143,7 +143,7 @@ def test_mass_in_the_shares_is_conserved_and_wall_particles_keep_no_normal_momen
 @pytest.mark.slow
 @pytest.mark.parametrize("flux", ["hll", "roe", "rusanov"])
 def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux):
-    """16 x 16, h = Δx, 1000 steps (measured |(hu, hv)| <= 9.1e-16, |h + Z - H| <= 2.8e-16). The
+    """16 x 16, h = Δx, 1000 steps (measured |(hu, hv)| <= 9.7e-16, |h + Z - H| <= 2.8e-16). The
     island needs the upwind average's tie rule (the drier side at a round-off mass flux; with the
     sign alone it left rest on this set: 8.2e-5, HLL, cubic spline; section 19)."""
     for kernel, scene in itertools.product(KERNELS_2D, ("lake-immersed-2d", "lake-island-2d")):
@@ -158,7 +158,7 @@ def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux
 @pytest.mark.slow
 @pytest.mark.parametrize("scene", ["lake-immersed-2d", "lake-island-2d"])
 def test_both_lakes_stay_at_rest_with_the_consistent_operator(scene):
-    """16 x 16, h = 1.5Δx, HLL, cubic spline, 1000 steps (measured |(hu, hv)| 4.6e-16 and 4.8e-16).
+    """16 x 16, h = 1.5Δx, HLL, cubic spline, 1000 steps (measured |(hu, hv)| 7.2e-16 and 6.2e-16).
     The island needs the upwind average's tie rule (with the sign alone: 4.6e-2)."""
     result = run(RunConfig(scene=scene, scheme="sph-wb", n=16, steps=1000, layout="hexagonal", operator="consistent",
                            h_ratio=1.5), REG)
