@@ -4,19 +4,14 @@
 # flat, cell (i, j) at k = i * (ny + 2) + j, so that every array is one row of a stack:
 #   U = (h, hu, hv)                       the state, also NEW (the next state; the two swap
 #                                         after each step) and START (U^n)
-#   D = (ΔF_x h, ΔF_y h, ΔF_x hu, S_x, ΔF_y hu, ΔF_y hv, S_y, ΔF_x hv)
-#                                         per real cell, what its update takes from its faces
-#                                         (differences of the face fluxes, the sources per axis)
-#   EX, EY = the mass fluxes through the left and right (EX, at j) and the bottom and top
-#       (EY, at i) edge faces, for the mass balance.
-# The primitives P = (H, X, W_x, W_y, C_x, C_y) (on W = (H, H u, H v), speeds |u| + c,
-# |v| + c; with HYDROSTATIC_RECONSTRUCTION W_x / H and W_y / H in the slots of W) and the face
-# values FX, FY = (f_h, f_qx, f_qy, a, b) (fluxes and the face values the source needs: the
-# upwind (X, H), or the squared reconstructed depths (h_{f-}^2, h_{f+}^2) with
-# HYDROSTATIC_RECONSTRUCTION) exist only in row bands of three and two rows (flux_rows).
+#   P = (H, X, W_x, W_y, C_x, C_y)        primitives on W = (H, H u, H v), speeds |u| + c, |v| + c;
+#       with HYDROSTATIC_RECONSTRUCTION W_x / H and W_y / H in the slots of W
+#   FX, FY = (f_h, f_qx, f_qy, a, b)      x-faces (k, k + ny + 2) at k and y-faces (k, k + 1) at k:
+#       fluxes, and the face values the source needs (a, b) = the upwind (X, H), or the squared
+#       reconstructed depths (h_{f-}^2, h_{f+}^2) with HYDROSTATIC_RECONSTRUCTION.
 # Compile-time flags as in _fv_loop.py: HX_VARIABLES, DRY, HYDROSTATIC_RECONSTRUCTION, STAGES, BETA;
-# PARALLEL: the face passes run in one band of rows per thread, the cell pass row by row
-# (docs/architecture.md, "Threads"), with the serial loop's arithmetic in every face and cell.
+# PARALLEL: the face and cell passes run row by row on the threads (docs/architecture.md,
+# "Threads"), with the serial loop's arithmetic in every face and cell.
 
 # The diagnostics slots D_* and MAX_DT_HALVINGS are in _common.py.
 
@@ -101,188 +96,124 @@ def axis_flux(along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r, g, dry_tol):
     return f_h, f_n * 0.0 - f_t, f_n + f_t * 0.0
 
 
-# The face and difference passes go row band by row band (docs/numerics.md, section 20, "Row
-# bands"): the primitives of three rows of cells, the fluxes of two rows of x-faces and one
-# row of y-faces live in small band buffers that stay in cache, and what leaves the band is,
-# per real cell, the eight numbers its update needs besides dt (D, below). The row of cells i
-# keeps slot i % 3 of the primitives' band, the row of x-faces i (between cell rows i and
-# i + 1) slot i % 2 of the x-faces' band.
+@njit(cache=True, parallel=PARALLEL)
+def velocities_of_w(H, Wx, Wy, dry_tol):
+    """HYDROSTATIC_RECONSTRUCTION: W_x / H and W_y / H once per cell, in place (the faces used
+    to divide at both sides of every face), vectorised."""
+    for k in prange(H.size):
+        Hk = H[k]
+        Wx[k] = Wx[k] / Hk if Hk > dry_tol else 0.0
+        Wy[k] = Wy[k] / Hk if Hk > dry_tol else 0.0
 
 
 @njit(cache=True, inline="always")
-def primitives_row(U, z, i, P, ny2, g, dry_tol):
-    """The primitives (H, X, W_x, W_y, C_x, C_y) of the cells of row i (ghosts and corners
-    included) into slot i % 3 of the band P: _common.primitives on (h, hu) and on (h, hv),
-    operation by operation (H, X and the square root come out the same for both axes), and
-    with HYDROSTATIC_RECONSTRUCTION the velocities W_x / H and W_y / H in the slots of W."""
-    h, qx, qy = U[0], U[1], U[2]
-    base = i * ny2
-    band = (i % 3) * ny2
-    for j in range(ny2):
-        k = base + j
-        b = band + j
-        hk = h[k]
-        u = qx[k] / hk if hk > dry_tol else 0.0
-        v = qy[k] / hk if hk > dry_tol else 0.0
-        if HX_VARIABLES:
-            Hk = hk + z[k]
-            Xk = hk / Hk if Hk > 0.0 else 1.0
-        else:
-            Hk = hk
-            Xk = 1.0
-        c = math.sqrt(g * Hk)
-        wx = Hk * u
-        wy = Hk * v
-        if HYDROSTATIC_RECONSTRUCTION:
-            # The faces need the velocities; (H u) / H as the divisions of before, not u.
-            wx = wx / Hk if Hk > dry_tol else 0.0
-            wy = wy / Hk if Hk > dry_tol else 0.0
-        P[0, b] = Hk
-        P[1, b] = Xk
-        P[2, b] = wx
-        P[3, b] = wy
-        P[4, b] = abs(u) + c
-        P[5, b] = abs(v) + c
-
-
-@njit(cache=True, inline="always")
-def face(F, f, along_x, P, pk, pr, z, k, r, g, dry_tol):
-    """The face between cells k and r (r = k + ny2 on an x-face, k + 1 on a y-face; pk and
-    pr their places in the primitives' band): its fluxes and the face values (a, b) the
-    source needs, into the face band F at f."""
+def face(F, k, r, along_x, P, z, g, dry_tol):
+    """The face between cells k and r (r = k + ny2 on an x-face, k + 1 on a y-face): its
+    fluxes and the face values (a, b) the source needs, into F at k."""
     H, X, Wx, Wy = P[0], P[1], P[2], P[3]
     if HYDROSTATIC_RECONSTRUCTION:
         # h_{f-} = max(0, h_L + Z_L - max(Z_L, Z_R)), velocities kept (Audusse et al. 2004);
-        # the slots of W hold the velocities here (primitives_row).
+        # the slots of W hold the velocities here (velocities_of_w).
         z_star = max(z[k], z[r])
-        h_l = max(0.0, H[pk] + z[k] - z_star)
-        h_r = max(0.0, H[pr] + z[r] - z_star)
-        f_h, f_x, f_y = axis_flux(along_x, h_l, h_l * Wx[pk], h_l * Wy[pk], h_r, h_r * Wx[pr], h_r * Wy[pr], g,
-                                  dry_tol)
-        F[0, f] = f_h
-        F[1, f] = f_x
-        F[2, f] = f_y
-        F[3, f] = h_l * h_l
-        F[4, f] = h_r * h_r
+        h_l = max(0.0, H[k] + z[k] - z_star)
+        h_r = max(0.0, H[r] + z[r] - z_star)
+        f_h, f_x, f_y = axis_flux(along_x, h_l, h_l * Wx[k], h_l * Wy[k], h_r, h_r * Wx[r], h_r * Wy[r], g, dry_tol)
+        F[0, k] = f_h
+        F[1, k] = f_x
+        F[2, k] = f_y
+        F[3, k] = h_l * h_l
+        F[4, k] = h_r * h_r
     else:
-        f_h, f_x, f_y = axis_flux(along_x, H[pk], Wx[pk], Wy[pk], H[pr], Wx[pr], Wy[pr], g, dry_tol)
-        x_f, H_f = pair_average(f_h, X[pk], H[pk], X[pr], H[pr])
-        F[0, f] = x_f * f_h
-        F[1, f] = x_f * f_x
-        F[2, f] = x_f * f_y
-        F[3, f] = x_f
-        F[4, f] = H_f
+        f_h, f_x, f_y = axis_flux(along_x, H[k], Wx[k], Wy[k], H[r], Wx[r], Wy[r], g, dry_tol)
+        x_f, H_f = pair_average(f_h, X[k], H[k], X[r], H[r])
+        F[0, k] = x_f * f_h
+        F[1, k] = x_f * f_x
+        F[2, k] = x_f * f_y
+        F[3, k] = x_f
+        F[4, k] = H_f
 
 
 @njit(cache=True, inline="always")
-def x_faces_row(i, amax, P, z, g, dry_tol, FX, EX, nx, ny2):
-    """The x-faces between cell rows i and i + 1 (j = 1..ny) into slot i % 2 of the band FX,
-    their mass fluxes into EX if they are an edge's; returns max(amax, their cells' C_x)."""
-    pk0, pr0, f0 = (i % 3) * ny2, ((i + 1) % 3) * ny2, (i % 2) * ny2
-    for j in range(1, ny2 - 1):
+def axis_faces_row(along_x, i, amax, P, z, g, dry_tol, F, C, stride, j0, j1, ny2):
+    """The faces between cells k = i ny2 + j and k + stride, j0 <= j < j1 (one row of faces);
+    returns max(amax, the largest speed C of their cells)."""
+    for j in range(j0, j1):
         k = i * ny2 + j
-        face(FX, f0 + j, True, P, pk0 + j, pr0 + j, z, k, k + ny2, g, dry_tol)
-        amax = max(amax, P[4, pk0 + j], P[4, pr0 + j])
-    if i == 0 or i == nx:
-        edge = 0 if i == 0 else 1
-        for j in range(1, ny2 - 1):
-            EX[edge, j] = FX[0, f0 + j]
+        r = k + stride
+        face(F, k, r, along_x, P, z, g, dry_tol)
+        amax = max(amax, C[k], C[r])
     return amax
-
-
-@njit(cache=True, inline="always")
-def y_faces_row(i, amax, P, z, g, dry_tol, FY, EY, ny2):
-    """The y-faces of cell row i (between j and j + 1, j = 0..ny) into the band FY at j, the
-    two edge faces' mass fluxes into EY; returns max(amax, their cells' C_y)."""
-    pk0 = (i % 3) * ny2
-    for j in range(ny2 - 1):
-        k = i * ny2 + j
-        face(FY, j, False, P, pk0 + j, pk0 + j + 1, z, k, k + 1, g, dry_tol)
-        amax = max(amax, P[5, pk0 + j], P[5, pk0 + j + 1])
-    EY[0, i] = FY[0, 0]
-    EY[1, i] = FY[0, ny2 - 2]
-    return amax
-
-
-@njit(cache=True, inline="always")
-def differences_row(i, U, z, g, P, FX, FY, D, ny2):
-    """For each real cell k of row i, what its update takes from the faces besides dt, the
-    subtractions and sources of the update written before (cell_row_2d) one by one:
-    D = (ΔF_x h, ΔF_y h, ΔF_x hu, S_x, ΔF_y hu, ΔF_y hv, S_y, ΔF_x hv)."""
-    h = U[0]
-    H, X = P[0], P[1]
-    pk0, fk0, fw0 = (i % 3) * ny2, (i % 2) * ny2, ((i - 1) % 2) * ny2
-    for j in range(1, ny2 - 1):
-        k = i * ny2 + j
-        p, e, w, s = pk0 + j, fk0 + j, fw0 + j, j - 1  # the cell, its x-faces east and west, y-faces j, j - 1
-        if HYDROSTATIC_RECONSTRUCTION:
-            src_x = 0.5 * g * (FX[3, e] - FX[4, w])
-            src_y = 0.5 * g * (FY[3, j] - FY[4, s])
-        else:
-            src_x = source(FX[3, w], FX[4, w], FX[3, e], FX[4, e], X[p], H[p], h[k], z[k - ny2], z[k + ny2], g)
-            src_y = source(FY[3, s], FY[4, s], FY[3, j], FY[4, j], X[p], H[p], h[k], z[k - 1], z[k + 1], g)
-        D[0, k] = FX[0, e] - FX[0, w]
-        D[1, k] = FY[0, j] - FY[0, s]
-        D[2, k] = FX[1, e] - FX[1, w]
-        D[3, k] = src_x
-        D[4, k] = FY[1, j] - FY[1, s]
-        D[5, k] = FY[2, j] - FY[2, s]
-        D[6, k] = src_y
-        D[7, k] = FX[2, e] - FX[2, w]
-
-
-@njit(cache=True)
-def flux_rows(i0, i1, U, z, nx, ny, g, dry_tol, D, EX, EY):
-    """The band sweep over the cell rows i0 <= i < i1: the primitives of rows i0 - 1 .. i1,
-    the x-faces of rows i0 - 1 .. i1 - 1, the y-faces of rows i0 .. i1 - 1 and D of their
-    cells. Returns the largest speeds (a_x, a_y) of those faces' cells, gathered in the
-    order of the whole-grid passes of before (x-face rows, then y-face rows, by rows)."""
-    ny2 = ny + 2
-    P = np.empty((6, 3 * ny2))
-    FX = np.empty((5, 2 * ny2))
-    FY = np.empty((5, ny2))
-    primitives_row(U, z, i0 - 1, P, ny2, g, dry_tol)
-    primitives_row(U, z, i0, P, ny2, g, dry_tol)
-    a_x = x_faces_row(i0 - 1, 0.0, P, z, g, dry_tol, FX, EX, nx, ny2)
-    a_y = 0.0
-    for i in range(i0, i1):
-        primitives_row(U, z, i + 1, P, ny2, g, dry_tol)
-        a_x = x_faces_row(i, a_x, P, z, g, dry_tol, FX, EX, nx, ny2)
-        a_y = y_faces_row(i, a_y, P, z, g, dry_tol, FY, EY, ny2)
-        differences_row(i, U, z, g, P, FX, FY, D, ny2)
-    return a_x, a_y
 
 
 @njit(cache=True, parallel=PARALLEL)
-def state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, D, EX, EY):
-    """Ghosts, then the faces of the state U by row bands into D (and the edges' mass fluxes
-    into EX, EY); returns the largest speeds (a_x, a_y) on the x- and y-faces. With PARALLEL
-    a band of rows per thread (each recomputes the x-faces and primitives at its lower
-    edge: the same numbers), the bands' largest speeds combined after, in band order."""
-    apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol)
+def x_faces(P, z, g, dry_tol, FX, nx, ny):
+    """The x-faces (k, k + ny + 2), rows i = 0..nx, j = 1..ny; returns the largest speed C_x of
+    their cells. With PARALLEL the rows go to the threads (each face is written by its row
+    alone) and their largest speeds are combined after."""
+    ny2 = ny + 2
+    amax = 0.0
     if PARALLEL:
-        bands = min(nx, numba.get_num_threads())
-        band_ax = np.empty(bands)
-        band_ay = np.empty(bands)
-        for c in prange(bands):
-            a_x, a_y = flux_rows(1 + c * nx // bands, 1 + (c + 1) * nx // bands, U, z, nx, ny, g, dry_tol, D, EX, EY)
-            band_ax[c] = a_x
-            band_ay[c] = a_y
-        return largest(band_ax), largest(band_ay)
-    return flux_rows(1, nx + 1, U, z, nx, ny, g, dry_tol, D, EX, EY)
+        row_max = np.empty(nx + 1)
+        for i in prange(nx + 1):
+            row_max[i] = axis_faces_row(True, i, 0.0, P, z, g, dry_tol, FX, P[4], ny2, 1, ny + 1, ny2)
+        return largest(row_max)
+    for i in range(nx + 1):
+        amax = axis_faces_row(True, i, amax, P, z, g, dry_tol, FX, P[4], ny2, 1, ny + 1, ny2)
+    return amax
+
+
+@njit(cache=True, parallel=PARALLEL)
+def y_faces(P, z, g, dry_tol, FY, nx, ny):
+    """The y-faces (k, k + 1), rows i = 1..nx, j = 0..ny; returns the largest speed C_y of
+    their cells (threads as x_faces)."""
+    ny2 = ny + 2
+    amax = 0.0
+    if PARALLEL:
+        row_max = np.empty(nx)
+        for i in prange(1, nx + 1):
+            row_max[i - 1] = axis_faces_row(False, i, 0.0, P, z, g, dry_tol, FY, P[5], 1, 0, ny + 1, ny2)
+        return largest(row_max)
+    for i in range(1, nx + 1):
+        amax = axis_faces_row(False, i, amax, P, z, g, dry_tol, FY, P[5], 1, 0, ny + 1, ny2)
+    return amax
+
+
+@njit(cache=True)
+def state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY):
+    """Ghosts, primitive variables and the fluxes of every face of the state U; returns the
+    largest speeds (a_x, a_y) on the x- and y-faces."""
+    apply_boundaries_2d(U, nx, ny, kinds, values, g, dry_tol)
+    # The 1D primitives, once per axis (H and X come out the same both times).
+    primitives(U[0], U[1], z, P[0], P[1], P[2], P[4], g, dry_tol)
+    primitives(U[0], U[2], z, P[0], P[1], P[3], P[5], g, dry_tol)
+    if HYDROSTATIC_RECONSTRUCTION:
+        velocities_of_w(P[0], P[2], P[3], dry_tol)
+    a_x = x_faces(P, z, g, dry_tol, FX, nx, ny)
+    a_y = y_faces(P, z, g, dry_tol, FY, nx, ny)
+    return a_x, a_y
 
 
 @njit(cache=True, inline="always")
-def cell_row_2d(i, clamped, lam_x, lam_y, ny, U, g, dry_tol, depth_tol, D, NEW, START, beta):
-    """cell_pass_2d on the cells of row i (the row writes only its own cells); returns (bad,
-    not_finite, clamped + the depths it clamped), at the row's first bad cell."""
+def cell_row_2d(i, clamped, lam_x, lam_y, ny, U, z, g, dry_tol, depth_tol, P, FX, FY, NEW, START, beta):
+    """cell_pass_2d on the cells of row i (a gather of their faces' fluxes: the row writes
+    only its own cells); returns (bad, not_finite, clamped + the depths it clamped), at the
+    row's first bad cell."""
     ny2 = ny + 2
     h, qx, qy = U[0], U[1], U[2]
+    H, X = P[0], P[1]
     for j in range(1, ny + 1):
         k = i * ny2 + j
-        hn = h[k] - (lam_x * D[0, k] + lam_y * D[1, k])
-        qxn = qx[k] - lam_x * D[2, k] + lam_x * D[3, k] - lam_y * D[4, k]
-        qyn = qy[k] - lam_y * D[5, k] + lam_y * D[6, k] - lam_x * D[7, k]
+        w = k - ny2  # the x-face on the left is that of the cell on the left
+        s = k - 1  # the y-face below
+        if HYDROSTATIC_RECONSTRUCTION:
+            src_x = 0.5 * g * (FX[3, k] - FX[4, w])
+            src_y = 0.5 * g * (FY[3, k] - FY[4, s])
+        else:
+            src_x = source(FX[3, w], FX[4, w], FX[3, k], FX[4, k], X[k], H[k], h[k], z[w], z[k + ny2], g)
+            src_y = source(FY[3, s], FY[4, s], FY[3, k], FY[4, k], X[k], H[k], h[k], z[s], z[k + 1], g)
+        hn = h[k] - (lam_x * (FX[0, k] - FX[0, w]) + lam_y * (FY[0, k] - FY[0, s]))
+        qxn = qx[k] - lam_x * (FX[1, k] - FX[1, w]) + lam_x * src_x - lam_y * (FY[1, k] - FY[1, s])
+        qyn = qy[k] - lam_y * (FY[2, k] - FY[2, s]) + lam_y * src_y - lam_x * (FX[2, k] - FX[2, w])
         if STAGES > 1 and beta != 1.0:
             hn = START[0, k] + beta * (hn - START[0, k])
             qxn = START[1, k] + beta * (qxn - START[1, k])
@@ -304,22 +235,21 @@ def cell_row_2d(i, clamped, lam_x, lam_y, ny, U, g, dry_tol, depth_tol, D, NEW, 
 
 
 @njit(cache=True, parallel=PARALLEL)
-def cell_pass_2d(lam_x, lam_y, nx, ny, U, g, dry_tol, depth_tol, D, NEW, START, beta):
-    """NEW = an Euler step from U with the faces' differences and sources D at hand,
-    dimension by dimension: the x-faces and the x source (lam_x = dt/dx) and the y-faces and
-    the y source (lam_y = dt/dy); with STAGES > 1 combined with U^n = START as
-    (1 - beta) U^n + beta (Euler step). The mass update adds the two axes' terms first, so
-    that it is symmetric in x and y to the bit. Returns (bad, not_finite, clamped) as
-    _fv_loop.cell_pass: the first bad cell in the order of the cells. With PARALLEL the rows
-    go to the threads, each row's outcome to its own slot, read in row order after, so that
-    the result is the serial one."""
+def cell_pass_2d(lam_x, lam_y, nx, ny, U, z, g, dry_tol, depth_tol, P, FX, FY, NEW, START, beta):
+    """NEW = an Euler step from U with the face fluxes at hand, dimension by dimension: the
+    x-faces and the x source (lam_x = dt/dx) and the y-faces and the y source (lam_y =
+    dt/dy); with STAGES > 1 combined with U^n = START as (1 - beta) U^n + beta (Euler step).
+    The mass update adds the two axes' terms first, so that it is symmetric in x and y to
+    the bit. Returns (bad, not_finite, clamped) as _fv_loop.cell_pass: the first bad cell in
+    the order of the cells. With PARALLEL the rows go to the threads, each row's outcome to
+    its own slot, read in row order after, so that the result is the serial one."""
     clamped = 0
     if PARALLEL:
         row_bad = np.empty(nx, dtype=np.int64)
         row_not_finite = np.empty(nx, dtype=np.bool_)
         row_clamped = np.empty(nx, dtype=np.int64)
         for i in prange(1, nx + 1):
-            b, f, c = cell_row_2d(i, 0, lam_x, lam_y, ny, U, g, dry_tol, depth_tol, D, NEW, START, beta)
+            b, f, c = cell_row_2d(i, 0, lam_x, lam_y, ny, U, z, g, dry_tol, depth_tol, P, FX, FY, NEW, START, beta)
             row_bad[i - 1] = b
             row_not_finite[i - 1] = f
             row_clamped[i - 1] = c
@@ -329,23 +259,23 @@ def cell_pass_2d(lam_x, lam_y, nx, ny, U, g, dry_tol, depth_tol, D, NEW, START, 
                 return row_bad[m], row_not_finite[m], clamped
         return -1, False, clamped
     for i in range(1, nx + 1):
-        bad, not_finite, clamped = cell_row_2d(i, clamped, lam_x, lam_y, ny, U, g, dry_tol, depth_tol, D, NEW,
-                                               START, beta)
+        bad, not_finite, clamped = cell_row_2d(i, clamped, lam_x, lam_y, ny, U, z, g, dry_tol, depth_tol, P, FX, FY,
+                                               NEW, START, beta)
         if bad >= 0:
             return bad, not_finite, clamped
     return -1, False, clamped
 
 
 @njit(cache=True)
-def boundary_inflow(EX, EY, nx, ny, dx, dy):
+def boundary_inflow(FX, FY, nx, ny, dx, dy):
     """The mass per unit time entering through the four edges (the x edges' faces have length
-    dy, the y edges' dx), from the edge faces' mass fluxes EX (left, right) and EY (bottom,
-    top) that state_fluxes_2d keeps."""
+    dy, the y edges' dx)."""
+    ny2 = ny + 2
     total = 0.0
     for j in range(1, ny + 1):
-        total += dy * (EX[0, j] - EX[1, j])
+        total += dy * (FX[0, j] - FX[0, nx * ny2 + j])
     for i in range(1, nx + 1):
-        total += dx * (EY[0, i] - EY[1, i])
+        total += dx * (FY[0, i * ny2] - FY[0, i * ny2 + ny])
     return total
 
 
@@ -378,7 +308,7 @@ def largest_change_rows(NEW, U, nx, ny):
 
 
 @njit(cache=True)
-def step_stages(dt, dx, dy, retry, nx, ny, U, z, kinds, values, g, dry_tol, depth_tol, D, EX, EY, NEW, START):
+def step_stages(dt, dx, dy, retry, nx, ny, U, z, kinds, values, g, dry_tol, depth_tol, P, FX, FY, NEW, START):
     """The STAGES stages of one step of length dt from U^n = U (a copy in START when
     STAGES > 1). The first stage's fluxes are at hand unless ``retry``. U^{n+1} is left in
     NEW and U back at U^n. Returns (bad, not_finite, clamped, boundary mass of the step)."""
@@ -388,15 +318,15 @@ def step_stages(dt, dx, dy, retry, nx, ny, U, z, kinds, values, g, dry_tol, dept
     not_finite = False
     for stage in range(STAGES):
         if stage > 0 or retry:
-            state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, D, EX, EY)
-        bad, not_finite, c = cell_pass_2d(dt / dx, dt / dy, nx, ny, U, g, dry_tol, depth_tol, D, NEW, START,
-                                          BETA[stage])
+            state_fluxes_2d(U, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY)
+        bad, not_finite, c = cell_pass_2d(dt / dx, dt / dy, nx, ny, U, z, g, dry_tol, depth_tol, P, FX, FY,
+                                          NEW, START, BETA[stage])
         clamped += c
         if bad >= 0:
             break
         # As in _fv_loop.runge_kutta_step: what entered by this stage is beta (what entered
         # by the previous one + dt * inflow).
-        boundary_mass = BETA[stage] * (boundary_mass + dt * boundary_inflow(EX, EY, nx, ny, dx, dy))
+        boundary_mass = BETA[stage] * (boundary_mass + dt * boundary_inflow(FX, FY, nx, ny, dx, dy))
         if stage < STAGES - 1:
             copy_real(NEW, U, nx, ny)
     if STAGES > 1:
@@ -406,7 +336,7 @@ def step_stages(dt, dx, dy, retry, nx, ny, U, z, kinds, values, g, dry_tol, dept
 
 @njit(cache=True)
 def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol,
-             steady_tol, max_dt_halvings, D, EX, EY, NEW, START, diag):
+             steady_tol, max_dt_halvings, P, FX, FY, NEW, START, diag):
     """Steps of the 2D finite-volume scheme with the compiled-in integrator until t_end (or
     failure, or steady state); resumable like _fv_loop.fv_run. The time step is
     dt = cfl min(dx / a_x, dy / a_y) (docs/numerics.md, "Two dimensions on cells").
@@ -431,7 +361,7 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
             break
         if STAGES > 1:
             copy_real(state, START, nx, ny)
-        a_x, a_y = state_fluxes_2d(state, z, nx, ny, kinds, values, g, dry_tol, D, EX, EY)
+        a_x, a_y = state_fluxes_2d(state, z, nx, ny, kinds, values, g, dry_tol, P, FX, FY)
         # cfl * dx / a_x exactly as the 1D loop writes it, so that a flow along x has its dt.
         dt = t_end - t
         if a_x > 0.0 or a_y > 0.0:
@@ -444,7 +374,7 @@ def fv2d_run(U, z, nx, ny, dx, dy, kinds, values, g, cfl, t_end, max_steps, stop
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, boundary_mass = step_stages(
-                dt, dx, dy, halving > 0, nx, ny, state, z, kinds, values, g, dry_tol, depth_tol, D, EX, EY, spare, START)
+                dt, dx, dy, halving > 0, nx, ny, state, z, kinds, values, g, dry_tol, depth_tol, P, FX, FY, spare, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:

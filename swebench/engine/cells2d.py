@@ -51,13 +51,12 @@ def simulate_cells_2d(config, scene: Scene, registry, reconstruction: bool = Fal
 
     module = codegen.build(TEMPLATES, plugins, flags, compiled=config.compiled)
     stages = flags["STAGES"]
-    D, NEW = np.zeros((8, grid.size)), np.zeros((3, grid.size))
-    EX, EY = np.zeros((2, ny + 2)), np.zeros((2, nx + 2))  # the edge faces' mass fluxes
+    P, FX, FY, NEW = np.zeros((6, grid.size)), np.zeros((5, grid.size)), np.zeros((5, grid.size)), np.zeros((3, grid.size))
     START = np.zeros((3, grid.size if stages > 1 else 0))
     diag = np.zeros(N_DIAG)
     head = [U, z, nx, ny, dx, dy, kinds, values, scene.g, config.cfl]
     args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0, _halvings(config),
-                   D, EX, EY, NEW, START, diag]
+                   P, FX, FY, NEW, START, diag]
     _compile(module.fv2d_run, args, diag)
     t2 = time.perf_counter()
     n_cells = nx * ny
