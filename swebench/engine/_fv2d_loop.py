@@ -80,19 +80,23 @@ def tangential_velocity(qt, h, dry_tol):
 @njit(cache=True, inline="always")
 def axis_flux(along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r, g, dry_tol):
     """rotated_flux(h_l, qx_l, qy_l, h_r, qx_r, qy_r, n, g, dry_tol) with n = (1, 0) if
-    along_x else (0, 1) (t = (0, 1), (-1, 0)), to the bit: (f_h, f_qx, f_qy)."""
+    along_x else (0, 1) (t = (0, 1), (-1, 0)), to the bit: (f_h, f_qx, f_qy).
+
+    Both sides' tangential velocities are computed and the upwind one selected, where
+    rotated_flux branches on the sign of f_h and divides once: the same quotient is taken, so
+    the bits are the same, and the branch is gone. In a lake at rest the round-off velocities
+    give f_h a random sign face after face, a mispredicted branch at about every second face
+    (docs/numerics.md, section 20, "The upwind side by selection")."""
     if along_x:
         f_h, f_n = flux(h_l, qx_l + qy_l * 0.0, h_r, qx_r + qy_r * 0.0, g)
-        if f_h > 0.0:
-            f_t = f_h * tangential_velocity(qy_l - qx_l * 0.0, h_l, dry_tol)
-        else:
-            f_t = f_h * tangential_velocity(qy_r - qx_r * 0.0, h_r, dry_tol)
+        v_l = tangential_velocity(qy_l - qx_l * 0.0, h_l, dry_tol)
+        v_r = tangential_velocity(qy_r - qx_r * 0.0, h_r, dry_tol)
+        f_t = f_h * (v_l if f_h > 0.0 else v_r)
         return f_h, f_n - f_t * 0.0, f_n * 0.0 + f_t
     f_h, f_n = flux(h_l, qx_l * 0.0 + qy_l, h_r, qx_r * 0.0 + qy_r, g)
-    if f_h > 0.0:
-        f_t = f_h * tangential_velocity(qy_l * 0.0 - qx_l, h_l, dry_tol)
-    else:
-        f_t = f_h * tangential_velocity(qy_r * 0.0 - qx_r, h_r, dry_tol)
+    v_l = tangential_velocity(qy_l * 0.0 - qx_l, h_l, dry_tol)
+    v_r = tangential_velocity(qy_r * 0.0 - qx_r, h_r, dry_tol)
+    f_t = f_h * (v_l if f_h > 0.0 else v_r)
     return f_h, f_n * 0.0 - f_t, f_n + f_t * 0.0
 
 
