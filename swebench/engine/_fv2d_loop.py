@@ -84,9 +84,9 @@ def axis_flux(along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r, g, dry_tol):
 
     Both sides' tangential velocities are computed and the upwind one selected, where
     rotated_flux branches on the sign of f_h and divides once: the same quotient is taken, so
-    the bits are the same, and the branch is gone. In a lake at rest the round-off velocities
-    give f_h a random sign face after face, a mispredicted branch at about every second face
-    (docs/numerics.md, section 20, "The upwind side by selection")."""
+    the bits are the same, and the branch is gone. In water at rest the round-off velocities
+    give f_h an irregular sign from face to face, a branch often mispredicted (docs/numerics.md,
+    section 20, "The upwind side by selection")."""
     if along_x:
         f_h, f_n = flux(h_l, qx_l + qy_l * 0.0, h_r, qx_r + qy_r * 0.0, g)
         v_l = tangential_velocity(qy_l - qx_l * 0.0, h_l, dry_tol)
