@@ -1,6 +1,7 @@
 """The 2D cell loop made cheaper per face (docs/numerics.md, section 20, "The cost per
 face"): the axis normals compiled into the face passes, the hydrostatic reconstruction's
-velocities once per cell, U and NEW swapped instead of copied. Its results are those of the
+velocities once per cell, U and NEW swapped instead of copied, the upwind tangential
+velocity selected instead of branched on (checked against rotated_flux face by face too). Its results are those of the
 loop before, bit for bit (the sign of zero included), against fields saved from that loop in
 ``tests/data/fv2d_reference.npz`` (written by running this file with the loop before).
 
@@ -18,7 +19,7 @@ import pytest
 
 from swebench.core.config import RunConfig
 from swebench.core.registry import load_registry
-from swebench.engine import simulate
+from swebench.engine import codegen, simulate
 from swebench.runner.run import run
 
 REFERENCE = Path(__file__).parent / "data" / "fv2d_reference.npz"
@@ -72,6 +73,34 @@ def test_a_run_in_chunks_of_odd_length_gives_the_saved_fields(registry, monkeypa
     monkeypatch.setattr(simulate, "CHUNK_WORK", 7 * 3 * cells)
     got = outcome(config, registry)
     assert got.tobytes() == np.load(REFERENCE)[name].tobytes()
+
+
+@pytest.mark.parametrize("flux_name", ["hll", "rusanov", "hlle"])
+def test_the_axis_flux_is_rotated_flux_to_the_bit_with_the_upwind_side_selected(registry, flux_name):
+    """axis_flux (both sides' tangential velocities, the upwind one selected) gives
+    rotated_flux's three numbers with n = (1, 0) and (0, 1) byte for byte, on states with
+    either sign of the mass flux, signed zeros, dry and nearly dry sides (plain Python: the
+    generated module uncompiled, the same IEEE arithmetic, nothing to compile)."""
+    flags = {"HX_VARIABLES": False, "DRY": True, "HYDROSTATIC_RECONSTRUCTION": True, "STAGES": 1, "BETA": (1.0,)}
+    module = codegen.build(("_common.py", "_rotated_flux.py", "_fv2d_loop.py"),
+                           {"flux": registry.get("flux", flux_name).obj}, flags, compiled=False)
+    rng = np.random.default_rng(13)
+    depths = np.concatenate([rng.uniform(0.0, 2.0, 300), [0.0, 1e-14, 1e-9]])
+    discharges = np.concatenate([rng.normal(0.0, 1.0, 300), rng.normal(0.0, 1e-16, 50), [0.0, -0.0]])
+    signs = set()
+    for _ in range(1500):
+        h_l, h_r = rng.choice(depths, 2)
+        qx_l, qy_l, qx_r, qy_r = rng.choice(discharges, 4)
+        for along_x, n in ((True, (1.0, 0.0)), (False, (0.0, 1.0))):
+            if rng.random() < 0.3:  # still water along n: f_h = 0, either sign of the tangential velocity
+                h_r = h_l
+                qx_l, qx_r = (rng.choice([0.0, -0.0], 2) if along_x else (qx_l, qx_r))
+                qy_l, qy_r = (rng.choice([0.0, -0.0], 2) if not along_x else (qy_l, qy_r))
+            got = module.axis_flux(along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r, 9.81, 1e-12)
+            expected = module.rotated_flux(h_l, qx_l, qy_l, h_r, qx_r, qy_r, *n, 9.81, 1e-12)
+            assert np.array(got).tobytes() == np.array(expected).tobytes(), (along_x, h_l, qx_l, qy_l, h_r, qx_r, qy_r)
+            signs.add(np.sign(got[0]))
+    assert {-1.0, 1.0} <= signs  # both upwind sides were taken
 
 
 if __name__ == "__main__":  # python tests/test_fv2d_speed.py: write the reference (from the loop before)
