@@ -1,8 +1,11 @@
 # Template of the hybrid SPH-FV time loop on 2D particles (docs/numerics.md, "The hybrid
 # scheme in two dimensions"); see codegen.py. Built after _common.py and _rotated_flux.py.
-# Pairs (pl[p], pr[p]) have the unit normal (nx[p], ny[p]) from L to R and the pair values
-# M[p] = (X f_h, X f_x, X f_y, X_ij, H_ij) (a pair's five numbers side by side: the particle
-# pass gathers them by pair). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
+# Pairs (pl[p], pr[p]), sorted by L (CSR pointer pair_ptr over the real particles), have the
+# unit normal (nx[p], ny[p]) from L to R and the pair values (X f_h, X f_x, X f_y, X_ij, H_ij),
+# a pair's five numbers side by side in a row of a small ring buffer (rings[c, p & (size - 1)]):
+# one sweep over the real particles computes the values of particle i's pairs with L = i
+# just before it updates i, so that every value is read back from the cache, never from an
+# array of all pairs' (docs/numerics.md, section 19). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
 # by the other particle) are an index nb[k] = 2 p + side (side 0: the particle is the pair's
 # L, 1: its R; 32-bit where it fits) and the signed coefficient nb_w[k] = +c_left at L,
 # -c_right at R (the weight of the pair's normal fluxes in sums at the particle); the vector
@@ -17,10 +20,10 @@
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
 # (the X-bar components along D's +-45 degree directions instead of the axes), NB_WIDTH (the
 # entries of every real particle when it is the same for all, e.g. on a lattice, so that the
-# neighbour loop unrolls; 0 otherwise), PARALLEL (docs/architecture.md, "Threads": the pair
-# and particle passes in chunks of CHUNK on the threads).
-# Only the pair pass writes per pair and only the particle pass per particle (a gather over
-# the particle's own neighbour list): each loop's iterations are independent.
+# neighbour loop unrolls; 0 otherwise), PARALLEL (docs/architecture.md, "Threads": the sweep
+# in one range of particles per ring, the other passes in chunks of CHUNK, on the threads).
+# A pair's values depend only on its two particles' primitives and each particle's update is
+# a gather over its own neighbour list: a range of the sweep needs no other range's values.
 
 # The particle loop's own slots of the diagnostics array (those of _sph_loop.py).
 D_XBAR_OUTSIDE_2D = 5
@@ -69,46 +72,47 @@ def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def pair_range_2d(p0, p1, pl, pr, nx, ny, M, P, g, dry_tol):
-    """pair_pass_2d on the pairs p0 <= p < p1; returns the largest speeds (a_x, a_y) of their particles."""
-    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
+def pair_values_2d(p, pl, pr, nx, ny, P, g, dry_tol):
+    """Pair p's values (X f_h, X f_x, X f_y, X_ij, H_ij): the rotated flux G_p in its normal
+    direction on the W states and the pair average on its normal mass flux."""
+    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    L = pl[p]
+    R = pr[p]
+    f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
+    x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
+    return x_p * f_h, x_p * f_x, x_p * f_y, x_p, H_p
+
+
+@njit(cache=True, inline="always")
+def speed_range_2d(k0, k1, paired, Cx, Cy):
+    """The largest (|u| + c, |v| + c) of the particles paired[k0:k1]."""
     a_x = 0.0
     a_y = 0.0
-    for p in range(p0, p1):
-        L = pl[p]
-        R = pr[p]
-        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
-        x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
-        M[p, 0] = x_p * f_h
-        M[p, 1] = x_p * f_x
-        M[p, 2] = x_p * f_y
-        M[p, 3] = x_p
-        M[p, 4] = H_p
-        a_x = max(a_x, Cx[L], Cx[R])
-        a_y = max(a_y, Cy[L], Cy[R])
+    for k in range(k0, k1):
+        i = paired[k]
+        a_x = max(a_x, Cx[i])
+        a_y = max(a_y, Cy[i])
     return a_x, a_y
 
 
 @njit(cache=True, parallel=PARALLEL)
-def pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol):
-    """The rotated flux G_p of every pair in its normal direction on the W states, and the
-    pair average on its normal mass flux; returns the largest speeds (a_x, a_y) of the
-    particles in pairs. Independent per pair: with PARALLEL the chunks of pairs go to the
-    threads, each chunk's largest speeds to its own slot (a maximum is exact: the result is
-    the serial pass's)."""
+def largest_speeds_2d(paired, Cx, Cy):
+    """(a_x, a_y): the largest |u| + c and |v| + c of the particles in pairs (``paired``, every
+    particle of a pair once), the pair pass's maxima over both ends of every pair (a maximum
+    is exact in any order). With PARALLEL each chunk's maxima go to its own slot."""
     if PARALLEL:
-        n = chunks(pl.size)
+        n = chunks(paired.size)
         partials = np.empty((n, 2))
         for c in prange(n):
-            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, nx, ny,
-                                                           M, P, g, dry_tol)
+            partials[c, 0], partials[c, 1] = speed_range_2d(c * CHUNK, min(paired.size, (c + 1) * CHUNK), paired,
+                                                            Cx, Cy)
         a_x = 0.0
         a_y = 0.0
         for c in range(n):
             a_x = max(a_x, partials[c, 0])
             a_y = max(a_y, partials[c, 1])
         return a_x, a_y
-    return pair_range_2d(0, pl.size, pl, pr, nx, ny, M, P, g, dry_tol)
+    return speed_range_2d(0, paired.size, paired, Cx, Cy)
 
 
 @njit(cache=True, parallel=PARALLEL)
@@ -136,16 +140,18 @@ def primitives_2d(h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, g, dry_tol):
 
 
 @njit(cache=True)
-def state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
-                    g, dry_tol, P):
-    """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
-    sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
+def state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight, paired, g,
+             dry_tol, P):
+    """Ghosts and primitives of the state U; returns (a_x, a_y) and the rate
+    sum ghost_weight * X_ij F_h,ij at which mass enters the real particles (the real-ghost
+    pairs' mass fluxes, computed here as the sweep computes them: the same numbers, summed
+    in the same order as when every pair's values were stored)."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
     primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], g, dry_tol)
-    a_x, a_y = pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol)
+    a_x, a_y = largest_speeds_2d(paired, P[4], P[5])
     inflow = 0.0
     for k in range(ghost_pair.size):
-        inflow += ghost_weight[k] * M[ghost_pair[k], 0]
+        inflow += ghost_weight[k] * pair_values_2d(ghost_pair[k], pl, pr, nx, ny, P, g, dry_tol)[0]
     return a_x, a_y, inflow
 
 
@@ -159,28 +165,39 @@ def gradient_frame(d_x, d_y):
     s = d_y / norm * SQRT_HALF
     return c - s, c + s, c + s, s - c
 
-
 @njit(cache=True, inline="always")
-def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
-                      beta):
-    """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
+def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
+                   dry_tol, depth_tol, beta):
+    """NEW = an Euler step of length dt from U (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
     the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
     the source with the vector weights w_j grad W_ij; then per component e of the frame
     (e1, e2), X-bar_e = xbar_average(N.e, D.e, s.e, scale, X~) and the momentum source
     source(a.e, b.e, s.e, dz.e, X-bar_e, ...) along e.
 
-    Over the real particles lo <= i < hi (a gather: each writes only its own values). Returns
+    Over the real particles lo <= i < hi, the pair values computed on the way into the ring
+    rings[c] (pair p in row p & (size - 1)): before particle i, the pairs whose L is i (pairs
+    sorted by L, pair_ptr their CSR pointer); at lo, from reach[lo], the first pair any
+    particle from lo on needs. The ring is large enough that none of i's pairs has been
+    overwritten when i reads it (particles2d_run.pair_ring). Each particle writes only its own
+    values, each ring only its own range's pair values: ranges are independent. Returns
     (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_range: the X-bar
     range check counts a particle once if either component falls outside."""
     h, qx, qy = U[0], U[1], U[2]
     H, X = P[0], P[1]
+    mask = rings.shape[1] - 1
+    done = reach[lo]
     bad = -1
     not_finite = False
     clamped = 0
     outside = 0
     excursion = 0.0
     for i in range(lo, hi):
+        for p in range(done, pair_ptr[i + 1]):
+            r = p & mask
+            rings[c, r, 0], rings[c, r, 1], rings[c, r, 2], rings[c, r, 3], rings[c, r, 4] = pair_values_2d(
+                p, pl, pr, nx, ny, P, g, dry_tol)
+        done = max(done, pair_ptr[i + 1])
         x_t = X[i]
         mass = 0.0
         mom_x = 0.0
@@ -203,16 +220,17 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, 
             k1 = nb_ptr[i + 1]
         for k in range(k0, k1):
             p = nb[k] >> 1
+            r = p & mask
             w = nb_w[k]
             # w n_LR: the product the vector weight was stored as (bit for bit).
             wx = nx[p] * w
             wy = ny[p] * w
-            x_p = M[p, 3]
-            H_p = M[p, 4]
+            x_p = rings[c, r, 3]
+            H_p = rings[c, r, 4]
             z_p = H_p * (1.0 - x_p)
-            mass += w * M[p, 0]
-            mom_x += w * M[p, 1]
-            mom_y += w * M[p, 2]
+            mass += w * rings[c, r, 0]
+            mom_x += w * rings[c, r, 1]
+            mom_y += w * rings[c, r, 2]
             xx = x_p * x_p
             dx_p = x_p - x_t
             xhz = x_p * H_p * z_p
@@ -240,9 +258,9 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, 
         if HX_VARIABLES:
             xbar_1 = xbar_average(n_x * e1x + n_y * e1y, d_x * e1x + d_y * e1y, s1, scale_1, x_t)
             xbar_2 = xbar_average(n_x * e2x + n_y * e2y, d_x * e2x + d_y * e2y, s2, scale_2, x_t)
-            lo = min(xbar_1, xbar_2)
-            hi = max(xbar_1, xbar_2)
-            if lo < xlo - 1e-12 or hi > xhi + 1e-12:
+            xbar_lo = min(xbar_1, xbar_2)
+            xbar_hi = max(xbar_1, xbar_2)
+            if xbar_lo < xlo - 1e-12 or xbar_hi > xhi + 1e-12:
                 xlo = x_t
                 xhi = x_t
                 for k in range(k0, k1):
@@ -250,7 +268,7 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, 
                     x_j = X[pl[e >> 1] if e & 1 else pr[e >> 1]]
                     xlo = min(xlo, x_j)
                     xhi = max(xhi, x_j)
-                gap = max(xlo - lo, hi - xhi)
+                gap = max(xlo - xbar_lo, xbar_hi - xhi)
                 if gap > 1e-12:
                     outside += 1
                     excursion = max(excursion, gap)
@@ -289,33 +307,39 @@ def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, 
     return bad, not_finite, clamped, outside, excursion
 
 
+
 @njit(cache=True)
-def particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
-                     beta):
-    """particle_range_2d on every real particle (on the threads with PARALLEL)."""
+def sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g, dry_tol,
+             depth_tol, beta):
+    """The pair values and the particles' Euler step in one sweep over the real particles
+    (sweep_range_2d; with PARALLEL one range per ring, on the threads): a pair's values are
+    read from a small ring while they are in the cache instead of from an array of every
+    pair's (docs/numerics.md, section 19)."""
     if PARALLEL:
-        return threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g,
-                                         dry_tol, depth_tol, beta)
-    return particle_range_2d(0, n_real, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol,
-                             depth_tol, beta)
+        return threaded_sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW,
+                                 START, g, dry_tol, depth_tol, beta)
+    return sweep_range_2d(0, n_real, rings, 0, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW,
+                          START, g, dry_tol, depth_tol, beta)
 
 
 @njit(cache=True, parallel=PARALLEL)
-def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol,
-                              depth_tol, beta):
-    """particle_range_2d on chunks of CHUNK particles on the threads; each chunk's outcome goes
-    to its own slot, read in particle order, so that the first bad particle, the counts
-    before it and the largest excursion are the serial pass's (as _sph_loop.threaded_particle_pass)."""
-    n = chunks(n_real)
+def threaded_sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
+                      dry_tol, depth_tol, beta):
+    """sweep_range_2d on as many contiguous ranges of particles as there are rings (one per
+    thread), each with its own ring (a range recomputes the pairs before it that it needs:
+    about a row's). Each range's outcome goes to its own slot, read in particle order, so
+    that the first bad particle, the counts before it and the largest excursion are the
+    serial pass's (as _sph_loop.threaded_particle_pass)."""
+    n = rings.shape[0]
     chunk_bad = np.empty(n, dtype=np.int64)
     chunk_not_finite = np.empty(n, dtype=np.bool_)
     chunk_clamped = np.empty(n, dtype=np.int64)
     chunk_outside = np.empty(n, dtype=np.int64)
     chunk_excursion = np.empty(n)
     for c in prange(n):
-        lo = c * CHUNK
-        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M,
-                                           S, P, NEW, START, g, dry_tol, depth_tol, beta)
+        b, f, cl, o, e = sweep_range_2d(c * n_real // n, (c + 1) * n_real // n, rings, c, dt, U, pair_ptr, reach,
+                                        nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g, dry_tol, depth_tol,
+                                        beta)
         chunk_bad[c] = b
         chunk_not_finite[c] = f
         chunk_clamped[c] = cl
@@ -324,20 +348,23 @@ def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M
     return first_bad_chunk(chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=PARALLEL)
 def copy_particles(source_stack, target_stack, n_real):
-    """The real particles (the first n_real) of a stack of fields into another."""
-    for m in range(source_stack.shape[0]):
-        for i in range(n_real):
+    """The real particles (the first n_real) of a stack of fields into another (on the
+    threads with PARALLEL: a copy is the same in any order, and a serial one capped the
+    threaded speed-up)."""
+    for i in prange(n_real):
+        for m in range(source_stack.shape[0]):
             target_stack[m, i] = source_stack[m, i]
 
 
 @njit(cache=True)
-def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
-                   ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW, START):
+def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values,
+                   ghost_pair, ghost_weight, paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P,
+                   NEW, START):
     """The STAGES stages of one step of length dt from U^n = U (a copy in START when
-    STAGES > 1). The first stage's pair values are at hand (mass inflow rate ``inflow``)
-    unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
+    STAGES > 1). The first stage's ghosts and primitives are at hand (mass inflow rate
+    ``inflow``) unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
     clamped, outside, excursion, the mass that entered during the step)."""
     clamped = 0
     outside = 0
@@ -347,10 +374,10 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mi
     not_finite = False
     for stage in range(STAGES):
         if stage > 0 or retry:
-            _, _, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
-                                           ghost_weight, g, dry_tol, P)
-        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW,
-                                                    START, g, dry_tol, depth_tol, BETA[stage])
+            _, _, inflow = state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                    ghost_weight, paired, g, dry_tol, P)
+        bad, not_finite, c, o, e = sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny,
+                                            S, P, NEW, START, g, dry_tol, depth_tol, BETA[stage])
         clamped += c
         outside += o
         excursion = max(excursion, e)
@@ -367,8 +394,8 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mi
 
 
 @njit(cache=True)
-def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
-              nb_ptr, nb, nb_w, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
+def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+              paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
               max_dt_halvings, P, NEW, START, diag):
     """Steps of the 2D hybrid scheme with the compiled-in integrator until t_end (or failure,
     or steady state); resumable like _sph_loop.sph_run. The time step is
@@ -396,8 +423,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
             break
         if STAGES > 1:
             copy_particles(U, START, n_real)
-        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
-                                           ghost_weight, g, dry_tol, P)
+        a_x, a_y, inflow = state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                    ghost_weight, paired, g, dry_tol, P)
         rate = max(s_x * a_x, s_y * a_y)
         dt = cfl / rate if rate > 0.0 else t_end - t
         if t + dt > t_end:
@@ -410,8 +437,9 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
-                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
-                ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW, START)
+                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW,
+                START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:
