@@ -29,6 +29,11 @@
 D_XBAR_OUTSIDE_2D = 5
 D_XBAR_EXCURSION_2D = 6
 SQRT_HALF = math.sqrt(0.5)
+# The sweep's blocks: the pair values of a block of particles in one loop, then its
+# particles in another (two short loops kept the speed of the separate passes, one pair
+# loop per particle did not: docs/numerics.md, section 19). particles2d_run.pair_ring sizes
+# the ring for it.
+SWEEP_BLOCK = 256
 
 
 @njit(cache=True)
@@ -72,10 +77,10 @@ def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def pair_values_2d(p, pl, pr, nx, ny, P, g, dry_tol):
+def pair_values_2d(p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol):
     """Pair p's values (X f_h, X f_x, X f_y, X_ij, H_ij): the rotated flux G_p in its normal
-    direction on the W states and the pair average on its normal mass flux."""
-    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    direction on the W states and the pair average on its normal mass flux. (The rows of P
+    come as arguments: views taken per pair cost their reference counts every time.)"""
     L = pl[p]
     R = pr[p]
     f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
@@ -149,9 +154,10 @@ def state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pa
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
     primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], g, dry_tol)
     a_x, a_y = largest_speeds_2d(paired, P[4], P[5])
+    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
     inflow = 0.0
     for k in range(ghost_pair.size):
-        inflow += ghost_weight[k] * pair_values_2d(ghost_pair[k], pl, pr, nx, ny, P, g, dry_tol)[0]
+        inflow += ghost_weight[k] * pair_values_2d(ghost_pair[k], pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)[0]
     return a_x, a_y, inflow
 
 
@@ -165,9 +171,9 @@ def gradient_frame(d_x, d_y):
     s = d_y / norm * SQRT_HALF
     return c - s, c + s, c + s, s - c
 
-@njit(cache=True, inline="always")
-def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
-                   dry_tol, depth_tol, beta):
+@njit(cache=True)
+def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
+                      dry_tol, depth_tol, beta):
     """NEW = an Euler step of length dt from U (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
     the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
@@ -175,29 +181,18 @@ def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, p
     (e1, e2), X-bar_e = xbar_average(N.e, D.e, s.e, scale, X~) and the momentum source
     source(a.e, b.e, s.e, dz.e, X-bar_e, ...) along e.
 
-    Over the real particles lo <= i < hi, the pair values computed on the way into the ring
-    rings[c] (pair p in row p & (size - 1)): before particle i, the pairs whose L is i (pairs
-    sorted by L, pair_ptr their CSR pointer); at lo, from reach[lo], the first pair any
-    particle from lo on needs. The ring is large enough that none of i's pairs has been
-    overwritten when i reads it (particles2d_run.pair_ring). Each particle writes only its own
-    values, each ring only its own range's pair values: ranges are independent. Returns
+    Over the real particles lo <= i < hi (a gather: each writes only its own values), pair
+    p's values read from the row p & mask of the ring rings[c]. Returns
     (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_range: the X-bar
     range check counts a particle once if either component falls outside."""
     h, qx, qy = U[0], U[1], U[2]
     H, X = P[0], P[1]
-    mask = rings.shape[1] - 1
-    done = reach[lo]
     bad = -1
     not_finite = False
     clamped = 0
     outside = 0
     excursion = 0.0
     for i in range(lo, hi):
-        for p in range(done, pair_ptr[i + 1]):
-            r = p & mask
-            rings[c, r, 0], rings[c, r, 1], rings[c, r, 2], rings[c, r, 3], rings[c, r, 4] = pair_values_2d(
-                p, pl, pr, nx, ny, P, g, dry_tol)
-        done = max(done, pair_ptr[i + 1])
         x_t = X[i]
         mass = 0.0
         mom_x = 0.0
@@ -308,6 +303,42 @@ def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, p
 
 
 
+@njit(cache=True, inline="always")
+def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
+                   dry_tol, depth_tol, beta):
+    """particle_block_2d on the real particles lo <= i < hi, in blocks of SWEEP_BLOCK, each
+    after its pairs' values went into the ring rings[c] (pair p in row p & (size - 1)): the
+    pairs whose L is in the block (pairs sorted by L, pair_ptr their CSR pointer) and, before
+    the first block, from reach[lo], those before lo that the range needs. The ring is large
+    enough that none of a particle's pairs has been overwritten when it reads them
+    (particles2d_run.pair_ring). Each particle writes only its own values and each ring only
+    its own range's pair values: ranges are independent. Returns particle_block_2d's outcome
+    over the range (up to the first bad particle, as one pass over it would)."""
+    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    mask = rings.shape[1] - 1
+    done = reach[lo]
+    bad = -1
+    not_finite = False
+    clamped = 0
+    outside = 0
+    excursion = 0.0
+    for b0 in range(lo, hi, SWEEP_BLOCK):
+        b1 = min(hi, b0 + SWEEP_BLOCK)
+        for p in range(done, pair_ptr[b1]):
+            r = p & mask
+            rings[c, r, 0], rings[c, r, 1], rings[c, r, 2], rings[c, r, 3], rings[c, r, 4] = pair_values_2d(
+                p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)
+        done = max(done, pair_ptr[b1])
+        bad, not_finite, cl, o, e = particle_block_2d(b0, b1, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny,
+                                                      S, P, NEW, START, g, dry_tol, depth_tol, beta)
+        clamped += cl
+        outside += o
+        excursion = max(excursion, e)
+        if bad >= 0:
+            break
+    return bad, not_finite, clamped, outside, excursion
+
+
 @njit(cache=True)
 def sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g, dry_tol,
              depth_tol, beta):
@@ -353,8 +384,8 @@ def copy_particles(source_stack, target_stack, n_real):
     """The real particles (the first n_real) of a stack of fields into another (on the
     threads with PARALLEL: a copy is the same in any order, and a serial one capped the
     threaded speed-up)."""
-    for i in prange(n_real):
-        for m in range(source_stack.shape[0]):
+    for m in range(source_stack.shape[0]):
+        for i in prange(n_real):
             target_stack[m, i] = source_stack[m, i]
 
 

@@ -40,12 +40,14 @@ WORDS_MUSCL_PARTICLE, WORDS_MUSCL_GHOST, WORDS_MUSCL_PAIR, WORDS_MUSCL_CELL = 4,
 WORDS_PER_CELL_2D = 23
 #: 2D particles, the arrays of the 2D particle loop: per particle (real or ghost) U (3), z,
 #: the fixed sums S (7), the primitives P (6) and NEW (3); per ghost its index, mirror, edge
-#: kinds (2) and edges (2); per pair left, right, the normal (2) and the pair values M (5);
-#: per neighbour entry of a real particle its weight and one index (2 p + side); per real
-#: particle its neighbour pointer; per pair of a real particle and a ghost its index and
-#: mass-rate weight. Entry indices and pointers are 32-bit (``particles2d_run.index_dtype``;
+#: kinds (2) and edges (2); per pair left, right and the normal (2) (its five values live
+#: only in the sweep's ring, about a row's pairs per thread: not counted); per neighbour
+#: entry of a real particle its weight and one index (2 p + side); per real particle its
+#: neighbour pointer, its pair pointer and the sweep's reach; per particle in a pair (counted
+#: as every particle) its index; per pair of a real particle and a ghost its index and
+#: mass-rate weight. Indices and pointers are 32-bit (``particles2d_run.index_dtype``;
 #: 64-bit past 2^31 entries, far beyond any memory this estimate lets through).
-WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D, WORDS_PER_ENTRY_2D = 20, 6, 9, 1
+WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D, WORDS_PER_ENTRY_2D = 20, 6, 4, 1
 INDEX_2D = 4  # bytes of a 32-bit index
 WORDS_PER_GHOST_PAIR_2D = 2
 PEAK_FACTOR = 2.0  # a run's peak memory over its loop's arrays (measured 1.65-1.77, see above)
@@ -191,7 +193,8 @@ def particle_bytes_2d(counts: ParticleCounts2D, stages: int = 1) -> int:
     words = ((WORDS_PER_PARTICLE_2D + (WORDS_STAGE_2D if stages > 1 else 0)) * particles
              + WORDS_PER_GHOST_2D * counts.ghosts + WORDS_PER_PAIR_2D * counts.pairs
              + WORDS_PER_ENTRY_2D * counts.entries + WORDS_PER_GHOST_PAIR_2D * counts.ghost_pairs)
-    indices = (counts.real + 1) + counts.entries  # the neighbour pointers and entries
+    # The neighbour and pair pointers and the reach, the entries, the paired particles.
+    indices = 3 * (counts.real + 1) + counts.entries + particles
     return int(WORD * words + INDEX_2D * indices)
 
 

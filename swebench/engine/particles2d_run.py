@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from swebench.core.errors import ConfigError
+from swebench.core.errors import ConfigError, SwebenchError
 from swebench.core.geometry import coordinates, point_label
 from swebench.core.result import Fields
 from swebench.core.scene import Scene
@@ -83,7 +83,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     diag = np.zeros(N_DIAG)
     index = index_dtype(2 * pairs.left.size + 1)
     normal = pairs.geometry.normal
-    pair_ptr, reach, ring_size = pair_ring(pairs.left, nb_ptr, nb, n)
+    pair_ptr, reach, ring_size = pair_ring(pairs.left, nb_ptr, nb, n, module.SWEEP_BLOCK)
     rings = np.zeros((loop_threads_count(flags, config), ring_size, 5))
     head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), rings, ghosted.ghost,
             ghosted.mirror, ghosted.kind.astype(np.int64), ghosted.edge.astype(np.int64), values, ghost_pair,
@@ -162,27 +162,30 @@ def loop_threads_count(flags: dict, config) -> int:
     return config.threads if flags.get("PARALLEL") else 1
 
 
-def pair_ring(left: np.ndarray, nb_ptr: np.ndarray, nb: np.ndarray, n_real: int) -> tuple[np.ndarray, np.ndarray, int]:
+def pair_ring(left: np.ndarray, nb_ptr: np.ndarray, nb: np.ndarray, n_real: int,
+              block: int) -> tuple[np.ndarray, np.ndarray, int]:
     """What the sweep (``_sph2d_loop.sweep_range_2d``) needs to compute each pair's values
     once, just before the particles that read them: (pair_ptr, reach, ring size).
 
     The pairs are sorted by L (``particles2d.neighbour_pairs``) and L is a real particle (a
     ghost comes after every real particle, and no pair joins two ghosts): pair_ptr[i] is the
-    first pair whose L is i, so the sweep computes pairs pair_ptr[i] ... pair_ptr[i + 1] - 1
-    before particle i. The first pair a particle reads is low_i (its smallest pair); a range
-    of particles starting at i starts computing at reach[i] = min_{j >= i} low_j. Particle i
-    reads pairs low_i ... pair_ptr[i + 1] - 1, so a ring of size
-    >= max_i (pair_ptr[i + 1] - low_i) still holds each of them (a power of two: the row is
-    p & (size - 1)). On a lattice in row order that is about a row's pairs."""
+    first pair whose L is i, so the sweep computes pairs pair_ptr[b] ... pair_ptr[b + block] - 1
+    before the block of particles b ... b + block - 1. The first pair a particle reads is low_i
+    (its smallest pair); a range of particles starting at i starts computing at
+    reach[i] = min_{j >= i} low_j. Particle i reads pairs low_i ... pair_ptr[i + 1] - 1 after
+    its block's pairs, the last before pair_ptr[i + block], so a ring of size
+    >= max_i (pair_ptr[i + block] - low_i) still holds each of them (a power of two: the row
+    is p & (size - 1)). On a lattice in row order that is about a row's and a block's pairs."""
     if left.size and (np.any(np.diff(left) < 0) or left[-1] >= n_real):
-        raise ConfigError("2D particle loop: the pairs must be sorted by their left end, a real particle")
+        raise SwebenchError("2D particle loop: the pairs must be sorted by their left end, a real particle "
+                            "(particles2d.neighbour_pairs sorts them)")
     pair_ptr = np.searchsorted(left, np.arange(n_real + 1)).astype(np.int64)
     counts = np.diff(nb_ptr)
     low = pair_ptr[1:].copy()  # a particle without entries reads nothing
     has = counts > 0
     low[has] = np.minimum.reduceat(nb >> 1, nb_ptr[:-1][has])
     reach = np.append(np.minimum.accumulate(low[::-1])[::-1], left.size).astype(np.int64)
-    span = int(np.max(pair_ptr[1:] - low)) if n_real else 0
+    span = int(np.max(pair_ptr[np.minimum(np.arange(n_real) + block, n_real)] - low)) if n_real else 0
     return pair_ptr, reach, 1 << max(span - 1, 0).bit_length()
 
 
