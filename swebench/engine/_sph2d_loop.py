@@ -32,8 +32,7 @@ SQRT_HALF = math.sqrt(0.5)
 # The sweep's blocks: the pair values of a block of particles in one loop, then its
 # particles in another (two short loops kept the speed of the separate passes, one pair
 # loop per particle did not: docs/numerics.md, section 19). particles2d_run.pair_ring sizes
-# the ring for it.
-SWEEP_BLOCK = 256
+# the ring for it; SWEEP_BLOCK is its flag (particles2d_run.SWEEP_BLOCK).
 
 
 @njit(cache=True)

@@ -20,6 +20,7 @@ from swebench.core.result import Fields
 from swebench.core.scene import Scene
 from swebench.engine import codegen, particles2d
 from swebench.engine.cells2d import edge_codes
+from swebench.engine.memory import SWEEP_BLOCK, ring_size
 from swebench.engine.particles import ParticleSet, apply_operator
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
                                       _flags, _halvings, _integrator_flags, _operator_name, _particle_quality,
@@ -70,6 +71,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     z = np.concatenate((z0, z0[ghosted.mirror]))  # a ghost's topography is its particle's
     nb_ptr, nb, nb_w = neighbour_entries(pairs, n)
     flags["NB_WIDTH"] = uniform_width(nb_ptr)
+    flags["SWEEP_BLOCK"] = SWEEP_BLOCK
     S = fixed_sums(pairs, z, ghosted.positions.shape[0])
     ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n)
     _, values = edge_codes(scene)
@@ -83,7 +85,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     diag = np.zeros(N_DIAG)
     index = index_dtype(2 * pairs.left.size + 1)
     normal = pairs.geometry.normal
-    pair_ptr, reach, ring_size = pair_ring(pairs.left, nb_ptr, nb, n, module.SWEEP_BLOCK)
+    pair_ptr, reach, ring_size = pair_ring(pairs.left, nb_ptr, nb, n, SWEEP_BLOCK)
     rings = np.zeros((loop_threads_count(flags, config), ring_size, 5))
     head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), rings, ghosted.ghost,
             ghosted.mirror, ghosted.kind.astype(np.int64), ghosted.edge.astype(np.int64), values, ghost_pair,
@@ -185,8 +187,7 @@ def pair_ring(left: np.ndarray, nb_ptr: np.ndarray, nb: np.ndarray, n_real: int,
     has = counts > 0
     low[has] = np.minimum.reduceat(nb >> 1, nb_ptr[:-1][has])
     reach = np.append(np.minimum.accumulate(low[::-1])[::-1], left.size).astype(np.int64)
-    span = int(np.max(pair_ptr[np.minimum(np.arange(n_real) + block, n_real)] - low)) if n_real else 0
-    return pair_ptr, reach, 1 << max(span - 1, 0).bit_length()
+    return pair_ptr, reach, ring_size(pair_ptr, low, block)
 
 
 def paired_particles(pairs) -> np.ndarray:
