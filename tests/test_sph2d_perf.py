@@ -43,7 +43,7 @@ def test_one_thread_compiles_the_serial_2d_particle_loop_and_more_the_parallel_o
     plugins = {"flux": registry.get("flux", "hll").obj}
     serial = codegen.build(p2run.TEMPLATES, plugins, {})
     threaded = codegen.build(p2run.TEMPLATES, plugins, {"PARALLEL": True})
-    for name in ("threaded_sweep_2d", "largest_speeds_2d", "copy_particles"):
+    for name in ("threaded_sweep_2d", "primitives_2d"):
         assert not getattr(serial, name).targetoptions.get("parallel")
         assert getattr(threaded, name).targetoptions["parallel"] is True
     assert not threaded.sph2d_run.targetoptions.get("parallel")  # the driver loop stays serial

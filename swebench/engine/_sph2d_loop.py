@@ -88,59 +88,57 @@ def pair_values_2d(p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def speed_range_2d(k0, k1, paired, Cx, Cy):
-    """The largest (|u| + c, |v| + c) of the particles paired[k0:k1]."""
+def primitive_range_2d(lo, hi, h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol):
+    """primitives_2d on the particles lo <= i < hi; returns their largest speeds
+    (|u| + c, |v| + c) among those that are an end of a pair (paired[i] = 1)."""
     a_x = 0.0
     a_y = 0.0
-    for k in range(k0, k1):
-        i = paired[k]
-        a_x = max(a_x, Cx[i])
-        a_y = max(a_y, Cy[i])
+    for i in range(lo, hi):
+        hi_ = h[i]
+        u = qx[i] / hi_ if hi_ > dry_tol else 0.0
+        v = qy[i] / hi_ if hi_ > dry_tol else 0.0
+        if HX_VARIABLES:
+            Hi = hi_ + z[i]
+            Xi = hi_ / Hi if Hi > 0.0 else 1.0
+        else:
+            Hi = hi_
+            Xi = 1.0
+        c = math.sqrt(g * Hi)
+        cx = abs(u) + c
+        cy = abs(v) + c
+        H[i] = Hi
+        X[i] = Xi
+        Wx[i] = Hi * u
+        Wy[i] = Hi * v
+        Cx[i] = cx
+        Cy[i] = cy
+        if paired[i]:
+            a_x = max(a_x, cx)
+            a_y = max(a_y, cy)
     return a_x, a_y
 
 
 @njit(cache=True, parallel=PARALLEL)
-def largest_speeds_2d(paired, Cx, Cy):
-    """(a_x, a_y): the largest |u| + c and |v| + c of the particles in pairs (``paired``, every
-    particle of a pair once), the pair pass's maxima over both ends of every pair (a maximum
-    is exact in any order). With PARALLEL each chunk's maxima go to its own slot."""
+def primitives_2d(h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol):
+    """P = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's arithmetic on both axes in
+    one pass (H, X and c = sqrt(g H) once); returns the largest speeds (a_x, a_y) of the
+    particles in pairs, the former pair pass's maxima over both ends of every pair (a maximum
+    is exact in any order). With PARALLEL in chunks of CHUNK particles, each chunk's maxima in
+    its own slot: one parallel region. The rows come as arguments: views of U and P taken
+    inside a parallel function left P unwritten on the threads (Numba 0.68 parfors, seen)."""
     if PARALLEL:
-        n = chunks(paired.size)
+        n = chunks(h.size)
         partials = np.empty((n, 2))
         for c in prange(n):
-            partials[c, 0], partials[c, 1] = speed_range_2d(c * CHUNK, min(paired.size, (c + 1) * CHUNK), paired,
-                                                            Cx, Cy)
+            partials[c, 0], partials[c, 1] = primitive_range_2d(c * CHUNK, min(h.size, (c + 1) * CHUNK), h, qx, qy, z,
+                                                                H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol)
         a_x = 0.0
         a_y = 0.0
         for c in range(n):
             a_x = max(a_x, partials[c, 0])
             a_y = max(a_y, partials[c, 1])
         return a_x, a_y
-    return speed_range_2d(0, paired.size, paired, Cx, Cy)
-
-
-@njit(cache=True, parallel=PARALLEL)
-def primitives_2d(h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, g, dry_tol):
-    """P = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's arithmetic on both axes in
-    one pass (H, X and c = sqrt(g H) once). The rows come as arguments: views of U and P taken
-    inside a parallel function left P unwritten on the threads (Numba 0.68 parfors, seen)."""
-    for i in prange(h.size):
-        hi = h[i]
-        u = qx[i] / hi if hi > dry_tol else 0.0
-        v = qy[i] / hi if hi > dry_tol else 0.0
-        if HX_VARIABLES:
-            Hi = hi + z[i]
-            Xi = hi / Hi if Hi > 0.0 else 1.0
-        else:
-            Hi = hi
-            Xi = 1.0
-        c = math.sqrt(g * Hi)
-        H[i] = Hi
-        X[i] = Xi
-        Wx[i] = Hi * u
-        Wy[i] = Hi * v
-        Cx[i] = abs(u) + c
-        Cy[i] = abs(v) + c
+    return primitive_range_2d(0, h.size, h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol)
 
 
 @njit(cache=True)
@@ -151,8 +149,7 @@ def state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pa
     pairs' mass fluxes, computed here as the sweep computes them: the same numbers, summed
     in the same order as when every pair's values were stored)."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
-    primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], g, dry_tol)
-    a_x, a_y = largest_speeds_2d(paired, P[4], P[5])
+    a_x, a_y = primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], paired, g, dry_tol)
     H, X, Wx, Wy = P[0], P[1], P[2], P[3]
     inflow = 0.0
     for k in range(ghost_pair.size):
@@ -302,6 +299,15 @@ def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, n
 
 
 
+@njit(cache=True)
+def pair_block_2d(p0, p1, rings, c, mask, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol):
+    """The values of the pairs p0 <= p < p1 into the rows p & mask of the ring rings[c]."""
+    for p in range(p0, p1):
+        r = p & mask
+        rings[c, r, 0], rings[c, r, 1], rings[c, r, 2], rings[c, r, 3], rings[c, r, 4] = pair_values_2d(
+            p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)
+
+
 @njit(cache=True, inline="always")
 def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
                    dry_tol, depth_tol, beta):
@@ -323,10 +329,7 @@ def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, p
     excursion = 0.0
     for b0 in range(lo, hi, SWEEP_BLOCK):
         b1 = min(hi, b0 + SWEEP_BLOCK)
-        for p in range(done, pair_ptr[b1]):
-            r = p & mask
-            rings[c, r, 0], rings[c, r, 1], rings[c, r, 2], rings[c, r, 3], rings[c, r, 4] = pair_values_2d(
-                p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)
+        pair_block_2d(done, pair_ptr[b1], rings, c, mask, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)
         done = max(done, pair_ptr[b1])
         bad, not_finite, cl, o, e = particle_block_2d(b0, b1, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny,
                                                       S, P, NEW, START, g, dry_tol, depth_tol, beta)
@@ -378,13 +381,11 @@ def threaded_sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, p
     return first_bad_chunk(chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion)
 
 
-@njit(cache=True, parallel=PARALLEL)
+@njit(cache=True)
 def copy_particles(source_stack, target_stack, n_real):
-    """The real particles (the first n_real) of a stack of fields into another (on the
-    threads with PARALLEL: a copy is the same in any order, and a serial one capped the
-    threaded speed-up)."""
+    """The real particles (the first n_real) of a stack of fields into another."""
     for m in range(source_stack.shape[0]):
-        for i in prange(n_real):
+        for i in range(n_real):
             target_stack[m, i] = source_stack[m, i]
 
 
@@ -431,7 +432,14 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
     or steady state); resumable like _sph_loop.sph_run. The time step is
     dt = cfl / max(s_x a_x, s_y a_y) with s_k = max_i sum_j |w_j dW_ij/dx_k| and a_x, a_y
     the largest |u| + c, |v| + c: on a square lattice with nearest neighbours the cells'
-    dt = cfl min(dx / a_x, dy / a_y), and along x the 1D particle loop's dt."""
+    dt = cfl min(dx / a_x, dy / a_y), and along x the 1D particle loop's dt.
+
+    The accepted step's NEW becomes the state by swapping the two buffers (no copy: a serial
+    O(N) pass and, threaded, a parallel region less per step); the state is copied back into
+    U once at the end if it was left in NEW's buffer. (The ghosts of the new state are
+    filled at the next step's start, as before.)"""
+    state, spare = U, NEW
+    swapped = False
     t = diag[D_TIME]
     step = int(diag[D_STEPS])
     status = RUNNING
@@ -452,8 +460,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
         if step >= stop_step:
             break
         if STAGES > 1:
-            copy_particles(U, START, n_real)
-        a_x, a_y, inflow = state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
+            copy_particles(state, START, n_real)
+        a_x, a_y, inflow = state_2d(state, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
                                     ghost_weight, paired, g, dry_tol, P)
         rate = max(s_x * a_x, s_y * a_y)
         dt = cfl / rate if rate > 0.0 else t_end - t
@@ -467,9 +475,9 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
-                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values,
-                ghost_pair, ghost_weight, paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW,
-                START)
+                dt, halving > 0, inflow, n_real, state, z, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P,
+                spare, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:
@@ -490,8 +498,9 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
         if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
             for m in range(3):
                 for i in range(n_real):
-                    residual = max(residual, abs(NEW[m, i] - U[m, i]))
-        copy_particles(NEW, U, n_real)
+                    residual = max(residual, abs(spare[m, i] - state[m, i]))
+        state, spare = spare, state
+        swapped = not swapped
         t += dt
         step += 1
         diag[D_XBAR_OUTSIDE_2D] += outside
@@ -503,6 +512,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
         diag[D_RESIDUAL] = residual / dt
         if steady_tol > 0.0 and residual / dt < steady_tol:
             status = FINISHED
+    if swapped:
+        copy_particles(state, U, n_real)
     diag[D_STEPS] = step
     diag[D_TIME] = t
     diag[D_STATUS] = status

@@ -43,8 +43,8 @@ WORDS_PER_CELL_2D = 23
 #: kinds (2) and edges (2); per pair left, right and the normal (2) (its five values live
 #: only in the sweep's ring: 5 words per row, one ring per thread, counted once); per neighbour
 #: entry of a real particle its weight and one index (2 p + side); per real particle its
-#: neighbour pointer, its pair pointer and the sweep's reach; per particle in a pair (counted
-#: as every particle) its index; per pair of a real particle and a ghost its index and
+#: neighbour pointer, its pair pointer and the sweep's reach; per particle a byte (in a pair
+#: or not); per pair of a real particle and a ghost its index and
 #: mass-rate weight. Indices and pointers are 32-bit (``particles2d_run.index_dtype``;
 #: 64-bit past 2^31 entries, far beyond any memory this estimate lets through).
 WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D, WORDS_PER_ENTRY_2D = 20, 6, 4, 1
@@ -213,9 +213,8 @@ def particle_bytes_2d(counts: ParticleCounts2D, stages: int = 1) -> int:
              + WORDS_PER_GHOST_2D * counts.ghosts + WORDS_PER_PAIR_2D * counts.pairs
              + WORDS_PER_ENTRY_2D * counts.entries + WORDS_PER_GHOST_PAIR_2D * counts.ghost_pairs
              + WORDS_PER_RING_ROW_2D * counts.ring)
-    # The neighbour and pair pointers and the reach, the entries, the paired particles.
-    indices = 3 * (counts.real + 1) + counts.entries + particles
-    return int(WORD * words + INDEX_2D * indices)
+    indices = 3 * (counts.real + 1) + counts.entries  # the neighbour and pair pointers, the reach, the entries
+    return int(WORD * words + INDEX_2D * indices + particles)  # + a byte per particle: in a pair or not
 
 
 def ring_size(pair_ptr: np.ndarray, low: np.ndarray, block: int) -> int:

@@ -89,7 +89,7 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     rings = np.zeros((loop_threads_count(flags, config), ring_size, 5))
     head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), rings, ghosted.ghost,
             ghosted.mirror, ghosted.kind.astype(np.int64), ghosted.edge.astype(np.int64), values, ghost_pair,
-            ghost_weight, paired_particles(pairs).astype(index), pair_ptr.astype(index), reach.astype(index),
+            ghost_weight, paired_particles(pairs, size), pair_ptr.astype(index), reach.astype(index),
             nb_ptr.astype(index), nb.astype(index), nb_w, S, scene.g, config.cfl]
     args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0,
                    _halvings(config), P, NEW, START, diag]
@@ -190,10 +190,13 @@ def pair_ring(left: np.ndarray, nb_ptr: np.ndarray, nb: np.ndarray, n_real: int,
     return pair_ptr, reach, ring_size(pair_ptr, low, block)
 
 
-def paired_particles(pairs) -> np.ndarray:
-    """Every particle (real or ghost) that is an end of a pair, once, in index order: the
+def paired_particles(pairs, size: int) -> np.ndarray:
+    """1 for every particle (real or ghost) that is an end of a pair, 0 for the others: the
     particles whose speeds bound the time step."""
-    return np.unique(np.concatenate((pairs.left, pairs.right)))
+    paired = np.zeros(size, dtype=np.uint8)
+    paired[pairs.left] = 1
+    paired[pairs.right] = 1
+    return paired
 
 
 #: The largest count that 32-bit indices number (entries are 2 p + side).
