@@ -104,7 +104,7 @@ def test_the_thread_benchmark_has_a_2d_particle_row_of_100000_particles(registry
 # -- memory ------------------------------------------------------------------------------------
 
 def test_a_2d_particle_run_that_does_not_fit_is_refused_before_its_set_up(registry, monkeypatch):
-    """10^6 particles at h = 1.5 dx need about 2 x 815 MiB: refused with 1000 MB available, in
+    """10^6 particles at h = 1.5 dx need about 2 x 813 MiB: refused with 1000 MB available, in
     one message, before the lattice is laid out."""
     def no_set_up(*args, **kwargs):
         raise AssertionError("the particles were set up")
