@@ -43,7 +43,7 @@ def test_one_thread_compiles_the_serial_2d_particle_loop_and_more_the_parallel_o
     plugins = {"flux": registry.get("flux", "hll").obj}
     serial = codegen.build(p2run.TEMPLATES, plugins, {})
     threaded = codegen.build(p2run.TEMPLATES, plugins, {"PARALLEL": True})
-    for name in ("threaded_sweep_2d", "primitives_2d"):
+    for name in ("pair_pass_2d", "threaded_particle_pass_2d"):
         assert not getattr(serial, name).targetoptions.get("parallel")
         assert getattr(threaded, name).targetoptions["parallel"] is True
     assert not threaded.sph2d_run.targetoptions.get("parallel")  # the driver loop stays serial
@@ -104,7 +104,7 @@ def test_the_thread_benchmark_has_a_2d_particle_row_of_100000_particles(registry
 # -- memory ------------------------------------------------------------------------------------
 
 def test_a_2d_particle_run_that_does_not_fit_is_refused_before_its_set_up(registry, monkeypatch):
-    """10^6 particles at h = 1.5 dx need about 2 x 813 MiB: refused with 1000 MB available, in
+    """10^6 particles at h = 1.5 dx need about 2 x 1260 MiB: refused with 1000 MB available, in
     one message, before the lattice is laid out."""
     def no_set_up(*args, **kwargs):
         raise AssertionError("the particles were set up")
@@ -112,20 +112,19 @@ def test_a_2d_particle_run_that_does_not_fit_is_refused_before_its_set_up(regist
     monkeypatch.setattr(memory, "available_bytes", lambda: 1000 * 2**20)
     monkeypatch.setattr(p2run.particles2d, "lattice", no_set_up)
     config = RunConfig(scene="oblique-riemann-2d", scheme="sph-wb", n=1000, h_ratio=1.5, steps=1)
-    with pytest.raises(ConfigError, match=r"run: n = 1000 needs about 1,[0-9]{3} MB \([0-9]{3} MB of arrays in the "
+    with pytest.raises(ConfigError, match=r"run: n = 1000 needs about 2,[0-9]{3} MB \(1,[0-9]{3} MB of arrays in the "
                                           r"time loop of scheme 'sph-wb'.* more than the 1,000 MB"):
         run(config, registry)
 
 
-def test_a_million_2d_particles_need_under_850_mib_at_h_1_5_dx_and_under_400_mib_at_h_dx():
-    """The loop's arrays from the lattice counts: 32 bytes per pair (its ends and normal; its
-    five values only in the sweep's ring) and 12 per neighbour entry (its weight and a 32-bit
-    index): 56 per pair instead of 96 (1260 MiB at h = 1.5 dx, 525 MiB at h = dx) and 152
-    before that (1897 and 735 MiB)."""
+def test_a_million_2d_particles_need_under_1_3_gib_at_h_1_5_dx_and_under_550_mib_at_h_dx():
+    """The loop's arrays from the lattice counts: 72 bytes per pair and 12 per neighbour entry
+    (its weight and a 32-bit index) instead of 72 + 2 x 40 = 152 per pair: 1897 MiB before at
+    h = 1.5 dx, 735 MiB at h = dx."""
     def mib(h_ratio):
         return memory.loop_bytes("particles", 1000, 2.0, h_ratio, extent=(1.0, 1.0)) / 2**20
 
-    assert 800 < mib(1.5) < 850 and 370 < mib(1.0) < 400
+    assert 1200 < mib(1.5) < 1300 and 500 < mib(1.0) < 550
 
 
 @pytest.mark.slow

@@ -1,11 +1,8 @@
 # Template of the hybrid SPH-FV time loop on 2D particles (docs/numerics.md, "The hybrid
 # scheme in two dimensions"); see codegen.py. Built after _common.py and _rotated_flux.py.
-# Pairs (pl[p], pr[p]), sorted by L (CSR pointer pair_ptr over the real particles), have the
-# unit normal (nx[p], ny[p]) from L to R and the pair values (X f_h, X f_x, X f_y, X_ij, H_ij),
-# a pair's five numbers side by side in a row of a small ring buffer (rings[c, p & (size - 1)]):
-# one sweep over the real particles computes the values of particle i's pairs with L = i
-# just before it updates i, so that every value is read back from the cache, never from an
-# array of all pairs' (docs/numerics.md, section 19). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
+# Pairs (pl[p], pr[p]) have the unit normal (nx[p], ny[p]) from L to R and the pair values
+# M[p] = (X f_h, X f_x, X f_y, X_ij, H_ij) (a pair's five numbers side by side: the particle
+# pass gathers them by pair). Each real particle's neighbour entries k (CSR by nb_ptr, ordered
 # by the other particle) are an index nb[k] = 2 p + side (side 0: the particle is the pair's
 # L, 1: its R; 32-bit where it fits) and the signed coefficient nb_w[k] = +c_left at L,
 # -c_right at R (the weight of the pair's normal fluxes in sums at the particle); the vector
@@ -20,19 +17,15 @@
 # Compile-time flags: HX_VARIABLES, DRY, STAGES, BETA (as in _sph_loop.py), XBAR_FRAME_GRADIENT
 # (the X-bar components along D's +-45 degree directions instead of the axes), NB_WIDTH (the
 # entries of every real particle when it is the same for all, e.g. on a lattice, so that the
-# neighbour loop unrolls; 0 otherwise), PARALLEL (docs/architecture.md, "Threads": the sweep
-# in one range of particles per ring, the other passes in chunks of CHUNK, on the threads).
-# A pair's values depend only on its two particles' primitives and each particle's update is
-# a gather over its own neighbour list: a range of the sweep needs no other range's values.
+# neighbour loop unrolls; 0 otherwise), PARALLEL (docs/architecture.md, "Threads": the pair
+# and particle passes in chunks of CHUNK on the threads).
+# Only the pair pass writes per pair and only the particle pass per particle (a gather over
+# the particle's own neighbour list): each loop's iterations are independent.
 
 # The particle loop's own slots of the diagnostics array (those of _sph_loop.py).
 D_XBAR_OUTSIDE_2D = 5
 D_XBAR_EXCURSION_2D = 6
 SQRT_HALF = math.sqrt(0.5)
-# The sweep's blocks: the pair values of a block of particles in one loop, then its
-# particles in another (two short loops kept the speed of the separate passes, one pair
-# loop per particle did not: docs/numerics.md, section 19). particles2d_run.pair_ring sizes
-# the ring for it; SWEEP_BLOCK is its flag (particles2d_run.SWEEP_BLOCK).
 
 
 @njit(cache=True)
@@ -76,84 +69,83 @@ def fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol):
 
 
 @njit(cache=True, inline="always")
-def pair_values_2d(p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol):
-    """Pair p's values (X f_h, X f_x, X f_y, X_ij, H_ij): the rotated flux G_p in its normal
-    direction on the W states and the pair average on its normal mass flux. (The rows of P
-    come as arguments: views taken per pair cost their reference counts every time.)"""
-    L = pl[p]
-    R = pr[p]
-    f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
-    x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
-    return x_p * f_h, x_p * f_x, x_p * f_y, x_p, H_p
-
-
-@njit(cache=True, inline="always")
-def primitive_range_2d(lo, hi, h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol):
-    """primitives_2d on the particles lo <= i < hi; returns their largest speeds
-    (|u| + c, |v| + c) among those that are an end of a pair (paired[i] = 1)."""
+def pair_range_2d(p0, p1, pl, pr, nx, ny, M, P, g, dry_tol):
+    """pair_pass_2d on the pairs p0 <= p < p1; returns the largest speeds (a_x, a_y) of their particles."""
+    H, X, Wx, Wy, Cx, Cy = P[0], P[1], P[2], P[3], P[4], P[5]
     a_x = 0.0
     a_y = 0.0
-    for i in range(lo, hi):
-        hi_ = h[i]
-        u = qx[i] / hi_ if hi_ > dry_tol else 0.0
-        v = qy[i] / hi_ if hi_ > dry_tol else 0.0
-        if HX_VARIABLES:
-            Hi = hi_ + z[i]
-            Xi = hi_ / Hi if Hi > 0.0 else 1.0
-        else:
-            Hi = hi_
-            Xi = 1.0
-        c = math.sqrt(g * Hi)
-        cx = abs(u) + c
-        cy = abs(v) + c
-        H[i] = Hi
-        X[i] = Xi
-        Wx[i] = Hi * u
-        Wy[i] = Hi * v
-        Cx[i] = cx
-        Cy[i] = cy
-        if paired[i]:
-            a_x = max(a_x, cx)
-            a_y = max(a_y, cy)
+    for p in range(p0, p1):
+        L = pl[p]
+        R = pr[p]
+        f_h, f_x, f_y = rotated_flux(H[L], Wx[L], Wy[L], H[R], Wx[R], Wy[R], nx[p], ny[p], g, dry_tol)
+        x_p, H_p = pair_average(f_h, X[L], H[L], X[R], H[R])
+        M[p, 0] = x_p * f_h
+        M[p, 1] = x_p * f_x
+        M[p, 2] = x_p * f_y
+        M[p, 3] = x_p
+        M[p, 4] = H_p
+        a_x = max(a_x, Cx[L], Cx[R])
+        a_y = max(a_y, Cy[L], Cy[R])
     return a_x, a_y
 
 
 @njit(cache=True, parallel=PARALLEL)
-def primitives_2d(h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol):
-    """P = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's arithmetic on both axes in
-    one pass (H, X and c = sqrt(g H) once); returns the largest speeds (a_x, a_y) of the
-    particles in pairs, the former pair pass's maxima over both ends of every pair (a maximum
-    is exact in any order). With PARALLEL in chunks of CHUNK particles, each chunk's maxima in
-    its own slot: one parallel region. The rows come as arguments: views of U and P taken
-    inside a parallel function left P unwritten on the threads (Numba 0.68 parfors, seen)."""
+def pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol):
+    """The rotated flux G_p of every pair in its normal direction on the W states, and the
+    pair average on its normal mass flux; returns the largest speeds (a_x, a_y) of the
+    particles in pairs. Independent per pair: with PARALLEL the chunks of pairs go to the
+    threads, each chunk's largest speeds to its own slot (a maximum is exact: the result is
+    the serial pass's)."""
     if PARALLEL:
-        n = chunks(h.size)
+        n = chunks(pl.size)
         partials = np.empty((n, 2))
         for c in prange(n):
-            partials[c, 0], partials[c, 1] = primitive_range_2d(c * CHUNK, min(h.size, (c + 1) * CHUNK), h, qx, qy, z,
-                                                                H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol)
+            partials[c, 0], partials[c, 1] = pair_range_2d(c * CHUNK, min(pl.size, (c + 1) * CHUNK), pl, pr, nx, ny,
+                                                           M, P, g, dry_tol)
         a_x = 0.0
         a_y = 0.0
         for c in range(n):
             a_x = max(a_x, partials[c, 0])
             a_y = max(a_y, partials[c, 1])
         return a_x, a_y
-    return primitive_range_2d(0, h.size, h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, paired, g, dry_tol)
+    return pair_range_2d(0, pl.size, pl, pr, nx, ny, M, P, g, dry_tol)
+
+
+@njit(cache=True, parallel=PARALLEL)
+def primitives_2d(h, qx, qy, z, H, X, Wx, Wy, Cx, Cy, g, dry_tol):
+    """P = (H, X, Hu, Hv, |u| + c, |v| + c): _common.primitives's arithmetic on both axes in
+    one pass (H, X and c = sqrt(g H) once). The rows come as arguments: views of U and P taken
+    inside a parallel function left P unwritten on the threads (Numba 0.68 parfors, seen)."""
+    for i in prange(h.size):
+        hi = h[i]
+        u = qx[i] / hi if hi > dry_tol else 0.0
+        v = qy[i] / hi if hi > dry_tol else 0.0
+        if HX_VARIABLES:
+            Hi = hi + z[i]
+            Xi = hi / Hi if Hi > 0.0 else 1.0
+        else:
+            Hi = hi
+            Xi = 1.0
+        c = math.sqrt(g * Hi)
+        H[i] = Hi
+        X[i] = Xi
+        Wx[i] = Hi * u
+        Wy[i] = Hi * v
+        Cx[i] = abs(u) + c
+        Cy[i] = abs(v) + c
 
 
 @njit(cache=True)
-def state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight, paired, g,
-             dry_tol, P):
-    """Ghosts and primitives of the state U; returns (a_x, a_y) and the rate
-    sum ghost_weight * X_ij F_h,ij at which mass enters the real particles (the real-ghost
-    pairs' mass fluxes, computed here as the sweep computes them: the same numbers, summed
-    in the same order as when every pair's values were stored)."""
+def state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+                    g, dry_tol, P):
+    """Ghosts, primitives and pair values of the state U; returns (a_x, a_y) and the rate
+    sum ghost_weight * X_ij F_h,ij at which mass enters the real particles."""
     fill_ghosts_2d(U, ghost, mirror, gkind, gedge, values, g, dry_tol)
-    a_x, a_y = primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], paired, g, dry_tol)
-    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
+    primitives_2d(U[0], U[1], U[2], z, P[0], P[1], P[2], P[3], P[4], P[5], g, dry_tol)
+    a_x, a_y = pair_pass_2d(pl, pr, nx, ny, M, P, g, dry_tol)
     inflow = 0.0
     for k in range(ghost_pair.size):
-        inflow += ghost_weight[k] * pair_values_2d(ghost_pair[k], pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)[0]
+        inflow += ghost_weight[k] * M[ghost_pair[k], 0]
     return a_x, a_y, inflow
 
 
@@ -167,18 +159,18 @@ def gradient_frame(d_x, d_y):
     s = d_y / norm * SQRT_HALF
     return c - s, c + s, c + s, s - c
 
-@njit(cache=True)
-def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
-                      dry_tol, depth_tol, beta):
-    """NEW = an Euler step of length dt from U (with STAGES > 1
+
+@njit(cache=True, inline="always")
+def particle_range_2d(lo, hi, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
+                      beta):
+    """NEW = an Euler step of length dt from U with the pair values at hand (with STAGES > 1
     combined with U^n = START as (1 - beta) U^n + beta (Euler step)): for each real particle
     the flux sums 2 sum_j c_ij sigma_ij (X G)_p and the vector moments of the X-bar average and
     the source with the vector weights w_j grad W_ij; then per component e of the frame
     (e1, e2), X-bar_e = xbar_average(N.e, D.e, s.e, scale, X~) and the momentum source
     source(a.e, b.e, s.e, dz.e, X-bar_e, ...) along e.
 
-    Over the real particles lo <= i < hi (a gather: each writes only its own values), pair
-    p's values read from the row p & mask of the ring rings[c]. Returns
+    Over the real particles lo <= i < hi (a gather: each writes only its own values). Returns
     (bad, not_finite, clamped, outside, excursion) as _sph_loop.particle_range: the X-bar
     range check counts a particle once if either component falls outside."""
     h, qx, qy = U[0], U[1], U[2]
@@ -211,17 +203,16 @@ def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, n
             k1 = nb_ptr[i + 1]
         for k in range(k0, k1):
             p = nb[k] >> 1
-            r = p & mask
             w = nb_w[k]
             # w n_LR: the product the vector weight was stored as (bit for bit).
             wx = nx[p] * w
             wy = ny[p] * w
-            x_p = rings[c, r, 3]
-            H_p = rings[c, r, 4]
+            x_p = M[p, 3]
+            H_p = M[p, 4]
             z_p = H_p * (1.0 - x_p)
-            mass += w * rings[c, r, 0]
-            mom_x += w * rings[c, r, 1]
-            mom_y += w * rings[c, r, 2]
+            mass += w * M[p, 0]
+            mom_x += w * M[p, 1]
+            mom_y += w * M[p, 2]
             xx = x_p * x_p
             dx_p = x_p - x_t
             xhz = x_p * H_p * z_p
@@ -249,9 +240,9 @@ def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, n
         if HX_VARIABLES:
             xbar_1 = xbar_average(n_x * e1x + n_y * e1y, d_x * e1x + d_y * e1y, s1, scale_1, x_t)
             xbar_2 = xbar_average(n_x * e2x + n_y * e2y, d_x * e2x + d_y * e2y, s2, scale_2, x_t)
-            xbar_lo = min(xbar_1, xbar_2)
-            xbar_hi = max(xbar_1, xbar_2)
-            if xbar_lo < xlo - 1e-12 or xbar_hi > xhi + 1e-12:
+            lo = min(xbar_1, xbar_2)
+            hi = max(xbar_1, xbar_2)
+            if lo < xlo - 1e-12 or hi > xhi + 1e-12:
                 xlo = x_t
                 xhi = x_t
                 for k in range(k0, k1):
@@ -259,7 +250,7 @@ def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, n
                     x_j = X[pl[e >> 1] if e & 1 else pr[e >> 1]]
                     xlo = min(xlo, x_j)
                     xhi = max(xhi, x_j)
-                gap = max(xlo - xbar_lo, xbar_hi - xhi)
+                gap = max(xlo - lo, hi - xhi)
                 if gap > 1e-12:
                     outside += 1
                     excursion = max(excursion, gap)
@@ -298,81 +289,33 @@ def particle_block_2d(lo, hi, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, n
     return bad, not_finite, clamped, outside, excursion
 
 
-
 @njit(cache=True)
-def pair_block_2d(p0, p1, rings, c, mask, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol):
-    """The values of the pairs p0 <= p < p1 into the rows p & mask of the ring rings[c]."""
-    for p in range(p0, p1):
-        r = p & mask
-        rings[c, r, 0], rings[c, r, 1], rings[c, r, 2], rings[c, r, 3], rings[c, r, 4] = pair_values_2d(
-            p, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)
-
-
-@njit(cache=True, inline="always")
-def sweep_range_2d(lo, hi, rings, c, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
-                   dry_tol, depth_tol, beta):
-    """particle_block_2d on the real particles lo <= i < hi, in blocks of SWEEP_BLOCK, each
-    after its pairs' values went into the ring rings[c] (pair p in row p & (size - 1)): the
-    pairs whose L is in the block (pairs sorted by L, pair_ptr their CSR pointer) and, before
-    the first block, from reach[lo], those before lo that the range needs. The ring is large
-    enough that none of a particle's pairs has been overwritten when it reads them
-    (particles2d_run.pair_ring). Each particle writes only its own values and each ring only
-    its own range's pair values: ranges are independent. Returns particle_block_2d's outcome
-    over the range (up to the first bad particle, as one pass over it would)."""
-    H, X, Wx, Wy = P[0], P[1], P[2], P[3]
-    mask = rings.shape[1] - 1
-    done = reach[lo]
-    bad = -1
-    not_finite = False
-    clamped = 0
-    outside = 0
-    excursion = 0.0
-    for b0 in range(lo, hi, SWEEP_BLOCK):
-        b1 = min(hi, b0 + SWEEP_BLOCK)
-        pair_block_2d(done, pair_ptr[b1], rings, c, mask, pl, pr, nx, ny, H, X, Wx, Wy, g, dry_tol)
-        done = max(done, pair_ptr[b1])
-        bad, not_finite, cl, o, e = particle_block_2d(b0, b1, rings, c, mask, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny,
-                                                      S, P, NEW, START, g, dry_tol, depth_tol, beta)
-        clamped += cl
-        outside += o
-        excursion = max(excursion, e)
-        if bad >= 0:
-            break
-    return bad, not_finite, clamped, outside, excursion
-
-
-@njit(cache=True)
-def sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g, dry_tol,
-             depth_tol, beta):
-    """The pair values and the particles' Euler step in one sweep over the real particles
-    (sweep_range_2d; with PARALLEL one range per ring, on the threads): a pair's values are
-    read from a small ring while they are in the cache instead of from an array of every
-    pair's (docs/numerics.md, section 19)."""
+def particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol, depth_tol,
+                     beta):
+    """particle_range_2d on every real particle (on the threads with PARALLEL)."""
     if PARALLEL:
-        return threaded_sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW,
-                                 START, g, dry_tol, depth_tol, beta)
-    return sweep_range_2d(0, n_real, rings, 0, dt, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW,
-                          START, g, dry_tol, depth_tol, beta)
+        return threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g,
+                                         dry_tol, depth_tol, beta)
+    return particle_range_2d(0, n_real, dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol,
+                             depth_tol, beta)
 
 
 @njit(cache=True, parallel=PARALLEL)
-def threaded_sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g,
-                      dry_tol, depth_tol, beta):
-    """sweep_range_2d on as many contiguous ranges of particles as there are rings (one per
-    thread), each with its own ring (a range recomputes the pairs before it that it needs:
-    about a row's). Each range's outcome goes to its own slot, read in particle order, so
-    that the first bad particle, the counts before it and the largest excursion are the
-    serial pass's (as _sph_loop.threaded_particle_pass)."""
-    n = rings.shape[0]
+def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW, START, g, dry_tol,
+                              depth_tol, beta):
+    """particle_range_2d on chunks of CHUNK particles on the threads; each chunk's outcome goes
+    to its own slot, read in particle order, so that the first bad particle, the counts
+    before it and the largest excursion are the serial pass's (as _sph_loop.threaded_particle_pass)."""
+    n = chunks(n_real)
     chunk_bad = np.empty(n, dtype=np.int64)
     chunk_not_finite = np.empty(n, dtype=np.bool_)
     chunk_clamped = np.empty(n, dtype=np.int64)
     chunk_outside = np.empty(n, dtype=np.int64)
     chunk_excursion = np.empty(n)
     for c in prange(n):
-        b, f, cl, o, e = sweep_range_2d(c * n_real // n, (c + 1) * n_real // n, rings, c, dt, U, pair_ptr, reach,
-                                        nb_ptr, nb, nb_w, pl, pr, nx, ny, S, P, NEW, START, g, dry_tol, depth_tol,
-                                        beta)
+        lo = c * CHUNK
+        b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M,
+                                           S, P, NEW, START, g, dry_tol, depth_tol, beta)
         chunk_bad[c] = b
         chunk_not_finite[c] = f
         chunk_clamped[c] = cl
@@ -390,12 +333,11 @@ def copy_particles(source_stack, target_stack, n_real):
 
 
 @njit(cache=True)
-def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values,
-                   ghost_pair, ghost_weight, paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P,
-                   NEW, START):
+def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
+                   ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW, START):
     """The STAGES stages of one step of length dt from U^n = U (a copy in START when
-    STAGES > 1). The first stage's ghosts and primitives are at hand (mass inflow rate
-    ``inflow``) unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
+    STAGES > 1). The first stage's pair values are at hand (mass inflow rate ``inflow``)
+    unless ``retry``. U^{n+1} is left in NEW and U back at U^n. Returns (bad, not_finite,
     clamped, outside, excursion, the mass that entered during the step)."""
     clamped = 0
     outside = 0
@@ -405,10 +347,10 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, rings, ghost
     not_finite = False
     for stage in range(STAGES):
         if stage > 0 or retry:
-            _, _, inflow = state_2d(U, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
-                                    ghost_weight, paired, g, dry_tol, P)
-        bad, not_finite, c, o, e = sweep_2d(dt, n_real, rings, U, pair_ptr, reach, nb_ptr, nb, nb_w, pl, pr, nx, ny,
-                                            S, P, NEW, START, g, dry_tol, depth_tol, BETA[stage])
+            _, _, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                           ghost_weight, g, dry_tol, P)
+        bad, not_finite, c, o, e = particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M, S, P, NEW,
+                                                    START, g, dry_tol, depth_tol, BETA[stage])
         clamped += c
         outside += o
         excursion = max(excursion, e)
@@ -425,8 +367,8 @@ def step_stages_2d(dt, retry, inflow, n_real, U, z, pl, pr, nx, ny, rings, ghost
 
 
 @njit(cache=True)
-def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
-              paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
+def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair, ghost_weight,
+              nb_ptr, nb, nb_w, S, g, cfl, t_end, max_steps, stop_step, dry_tol, depth_tol, steady_tol,
               max_dt_halvings, P, NEW, START, diag):
     """Steps of the 2D hybrid scheme with the compiled-in integrator until t_end (or failure,
     or steady state); resumable like _sph_loop.sph_run. The time step is
@@ -434,10 +376,10 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
     the largest |u| + c, |v| + c: on a square lattice with nearest neighbours the cells'
     dt = cfl min(dx / a_x, dy / a_y), and along x the 1D particle loop's dt.
 
-    The accepted step's NEW becomes the state by swapping the two buffers (no copy: a serial
-    O(N) pass and, threaded, a parallel region less per step); the state is copied back into
-    U once at the end if it was left in NEW's buffer. (The ghosts of the new state are
-    filled at the next step's start, as before.)"""
+    The accepted step's NEW becomes the state by swapping the two buffers instead of a serial
+    O(N) copy (as _fv2d_loop.fv2d_run); the state is copied back into U once at the end if
+    it was left in NEW's buffer. The ghosts of the new state are filled at the next step's
+    start, as before."""
     state, spare = U, NEW
     swapped = False
     t = diag[D_TIME]
@@ -461,8 +403,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
             break
         if STAGES > 1:
             copy_particles(state, START, n_real)
-        a_x, a_y, inflow = state_2d(state, z, pl, pr, nx, ny, ghost, mirror, gkind, gedge, values, ghost_pair,
-                                    ghost_weight, paired, g, dry_tol, P)
+        a_x, a_y, inflow = state_fluxes_2d(state, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
+                                           ghost_weight, g, dry_tol, P)
         rate = max(s_x * a_x, s_y * a_y)
         dt = cfl / rate if rate > 0.0 else t_end - t
         if t + dt > t_end:
@@ -475,9 +417,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, 
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
-                dt, halving > 0, inflow, n_real, state, z, pl, pr, nx, ny, rings, ghost, mirror, gkind, gedge, values,
-                ghost_pair, ghost_weight, paired, pair_ptr, reach, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P,
-                spare, START)
+                dt, halving > 0, inflow, n_real, state, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, spare, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:

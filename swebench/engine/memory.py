@@ -40,20 +40,13 @@ WORDS_MUSCL_PARTICLE, WORDS_MUSCL_GHOST, WORDS_MUSCL_PAIR, WORDS_MUSCL_CELL = 4,
 WORDS_PER_CELL_2D = 23
 #: 2D particles, the arrays of the 2D particle loop: per particle (real or ghost) U (3), z,
 #: the fixed sums S (7), the primitives P (6) and NEW (3); per ghost its index, mirror, edge
-#: kinds (2) and edges (2); per pair left, right and the normal (2) (its five values live
-#: only in the sweep's ring: 5 words per row, one ring per thread, counted once); per neighbour
-#: entry of a real particle its weight and one index (2 p + side); per real particle its
-#: neighbour pointer, its pair pointer and the sweep's reach; per particle a byte (in a pair
-#: or not); per pair of a real particle and a ghost its index and
-#: mass-rate weight. Indices and pointers are 32-bit (``particles2d_run.index_dtype``;
+#: kinds (2) and edges (2); per pair left, right, the normal (2) and the pair values M (5);
+#: per neighbour entry of a real particle its weight and one index (2 p + side); per real
+#: particle its neighbour pointer; per pair of a real particle and a ghost its index and
+#: mass-rate weight. Entry indices and pointers are 32-bit (``particles2d_run.index_dtype``;
 #: 64-bit past 2^31 entries, far beyond any memory this estimate lets through).
-WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D, WORDS_PER_ENTRY_2D = 20, 6, 4, 1
-#: Particles per block of the 2D particle sweep (``_sph2d_loop.sweep_range_2d``, its flag
-#: SWEEP_BLOCK): a block's pairs' values are computed in one loop, then its particles in
-#: another. 64-512 measured alike. Here because the estimate needs it for the ring's size.
-SWEEP_BLOCK = 256
+WORDS_PER_PARTICLE_2D, WORDS_PER_GHOST_2D, WORDS_PER_PAIR_2D, WORDS_PER_ENTRY_2D = 20, 6, 9, 1
 INDEX_2D = 4  # bytes of a 32-bit index
-WORDS_PER_RING_ROW_2D = 5
 WORDS_PER_GHOST_PAIR_2D = 2
 PEAK_FACTOR = 2.0  # a run's peak memory over its loop's arrays (measured 1.65-1.77, see above)
 #: Pairs closer than the radius to 1e-9 relative are left out (particles2d.neighbour_pairs).
@@ -145,9 +138,8 @@ class ParticleCounts2D:
     """How many real particles, ghosts, pairs, neighbour entries of real particles and
     real-ghost pairs a 2D particle run has."""
 
-    def __init__(self, real: int, ghosts: int, pairs: int, entries: int, ghost_pairs: int, ring: int = 0):
+    def __init__(self, real: int, ghosts: int, pairs: int, entries: int, ghost_pairs: int):
         self.real, self.ghosts, self.pairs, self.entries, self.ghost_pairs = real, ghosts, pairs, entries, ghost_pairs
-        self.ring = ring  # rows of the sweep's ring of pair values (particles2d_run.pair_ring)
 
     @classmethod
     def estimate(cls, extent, n: int, radius_in_spacings: float, layout: str = "square",
@@ -183,27 +175,14 @@ class ParticleCounts2D:
         real = n * rows
         ghost_pairs = 2 * rows * across_side + 2 * n * across_row
         entries = real * neighbours
-        # The sweep's ring: a block's pairs and those back to the first pair of its first
-        # particle, whose L is at most the largest column offset (+1) of a row (of `rows`
-        # particles, the fastest index) before it; K / 2 pairs have each particle as L.
-        columns_back = math.ceil(np.max(np.abs(vectors[:, 0]))) + 1 if vectors.size else 0
-        span = (SWEEP_BLOCK + columns_back * rows) * neighbours / 2
-        ring = 1 << max(math.ceil(span) - 1, 0).bit_length()
         return cls(real, int(round(ghosts)), int(round((entries + ghost_pairs) / 2)), int(round(entries)),
-                   int(round(ghost_pairs)), ring)
+                   int(round(ghost_pairs)))
 
     @classmethod
     def measured(cls, n_real: int, n_total: int, left: np.ndarray, right: np.ndarray) -> "ParticleCounts2D":
         """The counts of a set-up's pairs (real particles first, then the ghosts)."""
         real_ends = (left < n_real).astype(np.int64) + (right < n_real)
-        index = np.arange(left.size)
-        low = np.searchsorted(left, np.arange(1, n_real + 1))  # pair_ptr[i + 1]: nothing read
-        for end in (left, right):
-            real_end = end < n_real
-            np.minimum.at(low, end[real_end], index[real_end])
-        ring = ring_size(np.searchsorted(left, np.arange(n_real + 1)), low, SWEEP_BLOCK)
-        return cls(n_real, n_total - n_real, left.size, int(real_ends.sum()), int(np.count_nonzero(real_ends == 1)),
-                   ring)
+        return cls(n_real, n_total - n_real, left.size, int(real_ends.sum()), int(np.count_nonzero(real_ends == 1)))
 
 
 def particle_bytes_2d(counts: ParticleCounts2D, stages: int = 1) -> int:
@@ -211,18 +190,9 @@ def particle_bytes_2d(counts: ParticleCounts2D, stages: int = 1) -> int:
     particles = counts.real + counts.ghosts
     words = ((WORDS_PER_PARTICLE_2D + (WORDS_STAGE_2D if stages > 1 else 0)) * particles
              + WORDS_PER_GHOST_2D * counts.ghosts + WORDS_PER_PAIR_2D * counts.pairs
-             + WORDS_PER_ENTRY_2D * counts.entries + WORDS_PER_GHOST_PAIR_2D * counts.ghost_pairs
-             + WORDS_PER_RING_ROW_2D * counts.ring)
-    indices = 3 * (counts.real + 1) + counts.entries  # the neighbour and pair pointers, the reach, the entries
-    return int(WORD * words + INDEX_2D * indices + particles)  # + a byte per particle: in a pair or not
-
-
-def ring_size(pair_ptr: np.ndarray, low: np.ndarray, block: int) -> int:
-    """The smallest power of two >= max_i (pair_ptr[i + block] - low_i): the rows of the 2D
-    particle sweep's ring (particles2d_run.pair_ring)."""
-    n_real = low.size
-    span = int(np.max(pair_ptr[np.minimum(np.arange(n_real) + block, n_real)] - low)) if n_real else 0
-    return 1 << max(span - 1, 0).bit_length()
+             + WORDS_PER_ENTRY_2D * counts.entries + WORDS_PER_GHOST_PAIR_2D * counts.ghost_pairs)
+    indices = (counts.real + 1) + counts.entries  # the neighbour pointers and entries
+    return int(WORD * words + INDEX_2D * indices)
 
 
 def available_bytes() -> int | None:

@@ -14,13 +14,12 @@ import time
 
 import numpy as np
 
-from swebench.core.errors import ConfigError, SwebenchError
+from swebench.core.errors import ConfigError
 from swebench.core.geometry import coordinates, point_label
 from swebench.core.result import Fields
 from swebench.core.scene import Scene
 from swebench.engine import codegen, particles2d
 from swebench.engine.cells2d import edge_codes
-from swebench.engine.memory import SWEEP_BLOCK, ring_size
 from swebench.engine.particles import ParticleSet, apply_operator
 from swebench.engine.simulate import (DEPTH_TOL, DRY_TOL, N_DIAG, STATUS_REASONS, _compile, _depth_scale, _drive,
                                       _flags, _halvings, _integrator_flags, _operator_name, _particle_quality,
@@ -71,7 +70,6 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     z = np.concatenate((z0, z0[ghosted.mirror]))  # a ghost's topography is its particle's
     nb_ptr, nb, nb_w = neighbour_entries(pairs, n)
     flags["NB_WIDTH"] = uniform_width(nb_ptr)
-    flags["SWEEP_BLOCK"] = SWEEP_BLOCK
     S = fixed_sums(pairs, z, ghosted.positions.shape[0])
     ghost_pair, ghost_weight = inflow_pairs(pairs, ghosted, n)
     _, values = edge_codes(scene)
@@ -85,12 +83,10 @@ def simulate_particles_2d(config, scene: Scene, registry, particles: ParticleSet
     diag = np.zeros(N_DIAG)
     index = index_dtype(2 * pairs.left.size + 1)
     normal = pairs.geometry.normal
-    pair_ptr, reach, ring_size = pair_ring(pairs.left, nb_ptr, nb, n, SWEEP_BLOCK)
-    rings = np.zeros((loop_threads_count(flags, config), ring_size, 5))
-    head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), rings, ghosted.ghost,
+    head = [U, z, n, pairs.left, pairs.right, normal[:, 0].copy(), normal[:, 1].copy(), np.zeros((pairs.left.size, 5)),
+            ghosted.ghost,
             ghosted.mirror, ghosted.kind.astype(np.int64), ghosted.edge.astype(np.int64), values, ghost_pair,
-            ghost_weight, paired_particles(pairs, size), pair_ptr.astype(index), reach.astype(index),
-            nb_ptr.astype(index), nb.astype(index), nb_w, S, scene.g, config.cfl]
+            ghost_weight, nb_ptr.astype(index), nb.astype(index), nb_w, S, scene.g, config.cfl]
     args = head + [*_stop(config), DRY_TOL * scale, DEPTH_TOL * scale, config.steady_tol or 0.0,
                    _halvings(config), P, NEW, START, diag]
     n_pairs = pairs.left.size
@@ -157,46 +153,6 @@ def uniform_width(ptr: np.ndarray) -> int:
     ghosts that continue it), so that the compiled neighbour loop unrolls; 0 otherwise."""
     counts = np.diff(ptr)
     return int(counts[0]) if counts.size and np.all(counts == counts[0]) else 0
-
-
-def loop_threads_count(flags: dict, config) -> int:
-    """The rings of the sweep: one per thread with PARALLEL (one range of particles each), else one."""
-    return config.threads if flags.get("PARALLEL") else 1
-
-
-def pair_ring(left: np.ndarray, nb_ptr: np.ndarray, nb: np.ndarray, n_real: int,
-              block: int) -> tuple[np.ndarray, np.ndarray, int]:
-    """What the sweep (``_sph2d_loop.sweep_range_2d``) needs to compute each pair's values
-    once, just before the particles that read them: (pair_ptr, reach, ring size).
-
-    The pairs are sorted by L (``particles2d.neighbour_pairs``) and L is a real particle (a
-    ghost comes after every real particle, and no pair joins two ghosts): pair_ptr[i] is the
-    first pair whose L is i, so the sweep computes pairs pair_ptr[b] ... pair_ptr[b + block] - 1
-    before the block of particles b ... b + block - 1. The first pair a particle reads is low_i
-    (its smallest pair); a range of particles starting at i starts computing at
-    reach[i] = min_{j >= i} low_j. Particle i reads pairs low_i ... pair_ptr[i + 1] - 1 after
-    its block's pairs, the last before pair_ptr[i + block], so a ring of size
-    >= max_i (pair_ptr[i + block] - low_i) still holds each of them (a power of two: the row
-    is p & (size - 1)). On a lattice in row order that is about a row's and a block's pairs."""
-    if left.size and (np.any(np.diff(left) < 0) or left[-1] >= n_real):
-        raise SwebenchError("2D particle loop: the pairs must be sorted by their left end, a real particle "
-                            "(particles2d.neighbour_pairs sorts them)")
-    pair_ptr = np.searchsorted(left, np.arange(n_real + 1)).astype(np.int64)
-    counts = np.diff(nb_ptr)
-    low = pair_ptr[1:].copy()  # a particle without entries reads nothing
-    has = counts > 0
-    low[has] = np.minimum.reduceat(nb >> 1, nb_ptr[:-1][has])
-    reach = np.append(np.minimum.accumulate(low[::-1])[::-1], left.size).astype(np.int64)
-    return pair_ptr, reach, ring_size(pair_ptr, low, block)
-
-
-def paired_particles(pairs, size: int) -> np.ndarray:
-    """1 for every particle (real or ghost) that is an end of a pair, 0 for the others: the
-    particles whose speeds bound the time step."""
-    paired = np.zeros(size, dtype=np.uint8)
-    paired[pairs.left] = 1
-    paired[pairs.right] = 1
-    return paired
 
 
 #: The largest count that 32-bit indices number (entries are 2 p + side).
