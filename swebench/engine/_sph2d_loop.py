@@ -374,7 +374,14 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
     or steady state); resumable like _sph_loop.sph_run. The time step is
     dt = cfl / max(s_x a_x, s_y a_y) with s_k = max_i sum_j |w_j dW_ij/dx_k| and a_x, a_y
     the largest |u| + c, |v| + c: on a square lattice with nearest neighbours the cells'
-    dt = cfl min(dx / a_x, dy / a_y), and along x the 1D particle loop's dt."""
+    dt = cfl min(dx / a_x, dy / a_y), and along x the 1D particle loop's dt.
+
+    The accepted step's NEW becomes the state by swapping the two buffers instead of a serial
+    O(N) copy (as _fv2d_loop.fv2d_run); the state is copied back into U once at the end if
+    it was left in NEW's buffer. The ghosts of the new state are filled at the next step's
+    start, as before."""
+    state, spare = U, NEW
+    swapped = False
     t = diag[D_TIME]
     step = int(diag[D_STEPS])
     status = RUNNING
@@ -395,8 +402,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
         if step >= stop_step:
             break
         if STAGES > 1:
-            copy_particles(U, START, n_real)
-        a_x, a_y, inflow = state_fluxes_2d(U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
+            copy_particles(state, START, n_real)
+        a_x, a_y, inflow = state_fluxes_2d(state, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values, ghost_pair,
                                            ghost_weight, g, dry_tol, P)
         rate = max(s_x * a_x, s_y * a_y)
         dt = cfl / rate if rate > 0.0 else t_end - t
@@ -410,8 +417,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
         boundary_mass = 0.0
         for halving in range(MAX_DT_HALVINGS + 1):
             bad, not_finite, clamped, outside, excursion, boundary_mass = step_stages_2d(
-                dt, halving > 0, inflow, n_real, U, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
-                ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, NEW, START)
+                dt, halving > 0, inflow, n_real, state, z, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, values,
+                ghost_pair, ghost_weight, nb_ptr, nb, nb_w, S, g, dry_tol, depth_tol, P, spare, START)
             if not_finite:
                 status = NOT_FINITE
             if bad < 0 or status == NOT_FINITE:
@@ -432,8 +439,9 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
         if steady_tol > 0.0 or t + dt >= t_end or step + 1 >= max_steps or step + 1 >= stop_step:
             for m in range(3):
                 for i in range(n_real):
-                    residual = max(residual, abs(NEW[m, i] - U[m, i]))
-        copy_particles(NEW, U, n_real)
+                    residual = max(residual, abs(spare[m, i] - state[m, i]))
+        state, spare = spare, state
+        swapped = not swapped
         t += dt
         step += 1
         diag[D_XBAR_OUTSIDE_2D] += outside
@@ -445,6 +453,8 @@ def sph2d_run(U, z, n_real, pl, pr, nx, ny, M, ghost, mirror, gkind, gedge, valu
         diag[D_RESIDUAL] = residual / dt
         if steady_tol > 0.0 and residual / dt < steady_tol:
             status = FINISHED
+    if swapped:
+        copy_particles(state, U, n_real)
     diag[D_STEPS] = step
     diag[D_TIME] = t
     diag[D_STATUS] = status
