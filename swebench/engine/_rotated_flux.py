@@ -15,10 +15,11 @@ def rotated_flux(h_l, qx_l, qy_l, h_r, qx_r, qy_r, n_x, n_y, g, dry_tol):
     qn_l = qx_l * n_x + qy_l * n_y
     qn_r = qx_r * n_x + qy_r * n_y
     f_h, f_n = flux(h_l, qn_l, h_r, qn_r, g)
-    # The tangential velocity is transported: upwind, as the mass flux goes (dry: 0).
-    if f_h > 0.0:
-        v_t = (qy_l * n_x - qx_l * n_y) / h_l if h_l > dry_tol else 0.0
-    else:
-        v_t = (qy_r * n_x - qx_r * n_y) / h_r if h_r > dry_tol else 0.0
-    f_t = f_h * v_t
+    # The tangential velocity is transported: upwind, as the mass flux goes (dry: 0). Both
+    # sides' are computed and one selected, not branched on: in water at rest round-off gives
+    # f_h a random sign, a branch mispredicted at every other pair (docs/numerics.md, section
+    # 20, "The upwind side by selection"); the quotient taken is the same, so are the bits.
+    v_l = (qy_l * n_x - qx_l * n_y) / h_l if h_l > dry_tol else 0.0
+    v_r = (qy_r * n_x - qx_r * n_y) / h_r if h_r > dry_tol else 0.0
+    f_t = f_h * (v_l if f_h > 0.0 else v_r)
     return f_h, f_n * n_x - f_t * n_y, f_n * n_y + f_t * n_x
