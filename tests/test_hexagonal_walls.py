@@ -141,7 +141,7 @@ def test_mass_in_the_shares_is_conserved_and_wall_particles_keep_no_normal_momen
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("flux", ["hll", "roe", "rusanov"])
+@pytest.mark.parametrize("flux", sorted(REG.names("flux")))
 def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux):
     """16 x 16, h = Δx, 1000 steps (measured |(hu, hv)| <= 9.7e-16, |h + Z - H| <= 2.8e-16). The
     island needs the upwind average's tie rule (the drier side at a round-off mass flux; with the
