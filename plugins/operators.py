@@ -195,6 +195,11 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None, solvers=
     solve = solvers[shift]
     if tree is not None:
         y, size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size))
+        if size > ROUND_OFF:  # redundant constraints (lattices): stationary steps, y += M^T solve(r),
+            # never move y along N's null space, where conjugate gradients' round-off grows
+            refined, refined_size = _refine(free, start, solve, y)
+            if refined_size < size:
+                y, size = refined, refined_size
     else:
         y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
     c = c0.copy()
@@ -271,6 +276,7 @@ def _conjugate_gradients(free, residual, solve):
     """dy = M^T lambda with M M^T lambda = residual, by preconditioned conjugate gradients:
     CG_STEPS steps at most, or until the recursive residual is a tenth of ROUND_OFF."""
     dy = np.zeros(free.shape[1])
+    best_size, best_dy = float(np.abs(residual).max()), dy
     z = solve(residual)
     direction, rz = z, float(residual @ z)
     for _ in range(CG_STEPS):
@@ -280,14 +286,21 @@ def _conjugate_gradients(free, residual, solve):
         if not curvature > 0.0:  # converged to round-off: nothing left to descend
             break
         alpha = rz / curvature
-        dy += alpha * step
+        dy = dy + alpha * step
         residual = residual - alpha * image
-        if np.abs(residual).max() <= 0.1 * ROUND_OFF:
+        size = float(np.abs(residual).max())
+        if size < best_size:
+            best_size, best_dy = size, dy
+        if size <= 0.1 * ROUND_OFF:
             break
         z = solve(residual)
         rz, previous = float(residual @ z), rz
         direction = z + (rz / previous) * direction
-    return dy
+    # The best iterate, not the last: with redundant constraints (a lattice at h = dx, whose
+    # nearest neighbours are exactly consistent) N is singular, the preconditioner solves the
+    # first step to 1e-13, and the round-off left in N's null space, magnified by 1/shift in
+    # the next steps, sends the iterates away (residual 1e-2 -> 1e-15 -> 14 on 16 x 16).
+    return best_dy
 
 
 def _normal_solver(normal, shift, banded=True, tree=None):

@@ -71,6 +71,20 @@ def test_2d_faces_are_closed_and_consistent_to_round_off(n, layout, jitter, edge
     assert smallest >= operators.FACE_FLOOR * (1 - 1e-9) and dropped <= 1e-2
 
 
+@pytest.mark.parametrize("n", [16, 24])
+def test_the_square_lattice_at_h_dx_has_faces_closed_and_consistent_to_round_off(n):
+    """h = dx on the square lattice: the 8 neighbours' constraints are redundant (the lattice's
+    nearest faces are exactly consistent), the normal matrix singular. Conjugate gradients then
+    diverged after one step (residual 1.3e-2 -> 1e-15 -> 14) and the operator refused the set
+    (thacker-2d and circular-dam-break-2d at h = dx, the README's convergence rows): the best
+    iterate and stationary steps, which never move along the null space, give round-off
+    (measured 6e-17 - 1.4e-15 closure, 2e-16 - 4e-16 consistency)."""
+    ghosted, raw, real = set_up(n, h_ratio=1.0)
+    pairs = apply_operator(CONSISTENT, raw, ghosted, periodic=False)
+    closure, consistency = operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right, real)
+    assert closure <= 1e-13 and consistency <= 1e-13, (closure, consistency)
+
+
 def test_the_multifrontal_factor_gives_faces_closed_and_consistent_to_round_off(monkeypatch):
     """The multifrontal Cholesky (used from 5000 particles on) on a small set: the same
     round-off defects, faces at the floor or above."""
