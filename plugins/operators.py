@@ -195,11 +195,18 @@ def _least_norm(matrix, rhs, c0, scale, fixed, floor, shift, tree=None, solvers=
     solve = solvers[shift]
     if tree is not None:
         y, size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size))
-        if size > ROUND_OFF:  # redundant constraints (lattices): stationary steps, y += M^T solve(r),
-            # never move y along N's null space, where conjugate gradients' round-off grows
-            refined, refined_size = _refine(free, start, solve, y)
-            if refined_size < size:
-                y, size = refined, refined_size
+        if size > ROUND_OFF:
+            # Redundant constraints (the square lattice at h = dx, whose nearest faces are
+            # exactly consistent) make N singular: conjugate gradients then diverge after their
+            # first step (the round-off left in N's null space, magnified by 1/shift; residual
+            # 1.3e-2 -> 1e-15 -> 14 on 16 x 16) and the correction is refused (y = 0). Again,
+            # keeping each correction's best iterate, then stationary steps y += M^T solve(r),
+            # which never move y along that null space.
+            again, again_size = _refine_by_gradients(free, start, solve, np.zeros(free_index.size), best_iterate=True)
+            if again_size > ROUND_OFF:
+                again, again_size = _refine(free, start, solve, again)
+            if again_size < size:
+                y, size = again, again_size
     else:
         y, size = _refine(free, start, solve, np.zeros(free_index.size), patience=0 if shift == SHIFT else PATIENCE)
     c = c0.copy()
@@ -247,7 +254,7 @@ CG_STEPS = 100
 CORRECTIONS = 5
 
 
-def _refine_by_gradients(free, start, solve, y):
+def _refine_by_gradients(free, start, solve, y, best_iterate=False):
     """M y = start from y by conjugate gradients on M M^T preconditioned by ``solve`` (the
     shifted factorisation), corrected from the residual recomputed from y until it is
     round-off (ROUND_OFF), stops falling by 10 %, or CORRECTIONS corrections. Returns y and
@@ -267,14 +274,15 @@ def _refine_by_gradients(free, start, solve, y):
         if size <= ROUND_OFF or size > 0.9 * best:
             return (y, size) if size <= best else (best_y, best)
         best, best_y = size, y
-        y = y + _conjugate_gradients(free, residual, solve)
+        y = y + _conjugate_gradients(free, residual, solve, best_iterate)
     size = float(np.abs(start - free @ y).max())
     return (y, size) if size <= best else (best_y, best)
 
 
-def _conjugate_gradients(free, residual, solve):
+def _conjugate_gradients(free, residual, solve, best_iterate=False):
     """dy = M^T lambda with M M^T lambda = residual, by preconditioned conjugate gradients:
-    CG_STEPS steps at most, or until the recursive residual is a tenth of ROUND_OFF."""
+    CG_STEPS steps at most, or until the recursive residual is a tenth of ROUND_OFF; with
+    ``best_iterate`` the dy of the smallest recursive residual instead of the last."""
     dy = np.zeros(free.shape[1])
     best_size, best_dy = float(np.abs(residual).max()), dy
     z = solve(residual)
@@ -296,11 +304,7 @@ def _conjugate_gradients(free, residual, solve):
         z = solve(residual)
         rz, previous = float(residual @ z), rz
         direction = z + (rz / previous) * direction
-    # The best iterate, not the last: with redundant constraints (a lattice at h = dx, whose
-    # nearest neighbours are exactly consistent) N is singular, the preconditioner solves the
-    # first step to 1e-13, and the round-off left in N's null space, magnified by 1/shift in
-    # the next steps, sends the iterates away (residual 1e-2 -> 1e-15 -> 14 on 16 x 16).
-    return best_dy
+    return best_dy if best_iterate else dy
 
 
 def _normal_solver(normal, shift, banded=True, tree=None):

@@ -76,9 +76,9 @@ def test_the_square_lattice_at_h_dx_has_faces_closed_and_consistent_to_round_off
     """h = dx on the square lattice: the 8 neighbours' constraints are redundant (the lattice's
     nearest faces are exactly consistent), the normal matrix singular. Conjugate gradients then
     diverged after one step (residual 1.3e-2 -> 1e-15 -> 14) and the operator refused the set
-    (thacker-2d and circular-dam-break-2d at h = dx, the README's convergence rows): the best
-    iterate and stationary steps, which never move along the null space, give round-off
-    (measured 6e-17 - 1.4e-15 closure, 2e-16 - 4e-16 consistency)."""
+    (thacker-2d and circular-dam-break-2d at h = dx, the README's convergence rows): the retry
+    with each correction's best iterate, then stationary steps, which never move along the null
+    space, gives round-off (measured closure 6.1e-17 / 1.4e-15, consistency 2.2e-16 / 4.4e-16)."""
     ghosted, raw, real = set_up(n, h_ratio=1.0)
     pairs = apply_operator(CONSISTENT, raw, ghosted, periodic=False)
     closure, consistency = operator_defects(ghosted.volume, pairs.geometry, pairs.c_left, pairs.c_right, real)
