@@ -143,7 +143,7 @@ def test_mass_in_the_shares_is_conserved_and_wall_particles_keep_no_normal_momen
 @pytest.mark.slow
 @pytest.mark.parametrize("flux", sorted(REG.names("flux")))
 def test_both_lakes_stay_at_rest_with_the_raw_sph_operator_for_every_kernel(flux):
-    """16 x 16, h = Δx, 1000 steps (measured |(hu, hv)| <= 9.7e-16, |h + Z - H| <= 2.8e-16). The
+    """16 x 16, h = Δx, 1000 steps (measured |(hu, hv)| <= 1.2e-15, |h + Z - H| <= 5.6e-16). The
     island needs the upwind average's tie rule (the drier side at a round-off mass flux; with the
     sign alone it left rest on this set: 8.2e-5, HLL, cubic spline; section 19)."""
     for kernel, scene in itertools.product(KERNELS_2D, ("lake-immersed-2d", "lake-island-2d")):
