@@ -342,7 +342,7 @@ def test_sph_wb_converges_to_the_radial_reference_with_the_consistent_operator()
 @pytest.mark.slow
 def test_sph_wb_on_thacker_2d_converges_at_first_order_with_the_consistent_operator_and_stays_positive():
     """EOC >= 0.8 in L1(h), h >= 0 throughout (a depth below -1e-13 scale fails a run; none was
-    clamped), mass to round-off; with the raw SPH operator the EOC falls to 0.45 from 100 to 200
+    clamped), mass to round-off; with the raw SPH operator the EOC falls to 0.46 from 100 to 200
     (its 1.3 % consistency defect: the error stalls near 1e-2)."""
     errors = {}
     for operator, levels in (("consistent", (50, 100, 200)), ("sph", (100, 200))):
@@ -353,8 +353,8 @@ def test_sph_wb_on_thacker_2d_converges_at_first_order_with_the_consistent_opera
             assert abs(result.metrics["mass_balance"]) <= ROUND_OFF
             errors[operator, n] = result.metrics["l1_h"]
     rates = eoc([50, 100, 200], [errors["consistent", n] for n in (50, 100, 200)])
-    # Measured: consistent 5.68e-2, 2.41e-2, 1.08e-2, 4.65e-3 at n = 25 ... 200 (EOC 1.24, 1.16,
-    # 1.21); sph 5.90e-2, 2.85e-2, 1.62e-2, 1.19e-2 (EOC 1.05, 0.81, 0.45).
+    # Measured: consistent 5.68e-2, 2.42e-2, 1.08e-2, 4.65e-3 at n = 25 ... 200 (EOC 1.23, 1.16,
+    # 1.22); sph 5.90e-2, 2.86e-2, 1.63e-2, 1.19e-2 (EOC 1.05, 0.81, 0.46).
     assert np.all(rates[1:] >= 0.8), (errors, rates)
     assert eoc([100, 200], [errors["sph", 100], errors["sph", 200]])[1] < 0.6
 
