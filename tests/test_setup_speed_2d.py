@@ -163,7 +163,7 @@ def test_bench_setup_2d_rows_give_each_stage(registry):
 
 
 @pytest.mark.slow
-def test_the_jittered_set_up_of_a_million_particles_tiles_the_box():
+def test_the_jittered_set_up_of_a_million_particles_tiles_the_box(registry):
     """±30 % jittered square lattice, 1000 x 1000 in the unit square, walls, cubic spline at
     h = 1.5 Δx: the Voronoi volumes, ghosts, tree and pairs at full size, the volumes tiling the
     box. Its time is printed, not asserted (performance is measured by `swebench bench
