@@ -100,6 +100,15 @@ def primitives(h, q, z, H, X, Wq, C, g, dry_tol):
 
 
 @njit(cache=True)
+def chunk_slots(n):
+    """The slots of a threaded particle pass's n chunks, one per chunk: (first bad particle,
+    non-finite, clamped depths, X-bar values outside the range, largest excursion), read back
+    in particle order by :func:`first_bad_chunk`."""
+    return (np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.int64),
+            np.empty(n, dtype=np.int64), np.empty(n))
+
+
+@njit(cache=True)
 def first_bad_chunk(chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion):
     """A threaded particle pass's outcome from its chunks' slots, read in particle order: the
     first bad particle (-1: none), whether it is non-finite, the clamped depths and X-bar

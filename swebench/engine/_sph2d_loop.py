@@ -307,11 +307,7 @@ def threaded_particle_pass_2d(dt, n_real, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M
     to its own slot, read in particle order, so that the first bad particle, the counts
     before it and the largest excursion are the serial pass's (as _sph_loop.threaded_particle_pass)."""
     n = chunks(n_real)
-    chunk_bad = np.empty(n, dtype=np.int64)
-    chunk_not_finite = np.empty(n, dtype=np.bool_)
-    chunk_clamped = np.empty(n, dtype=np.int64)
-    chunk_outside = np.empty(n, dtype=np.int64)
-    chunk_excursion = np.empty(n)
+    chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion = chunk_slots(n)
     for c in prange(n):
         lo = c * CHUNK
         b, f, cl, o, e = particle_range_2d(lo, min(n_real, lo + CHUNK), dt, U, nb_ptr, nb, nb_w, pl, pr, nx, ny, M,

@@ -334,11 +334,7 @@ def threaded_particle_pass(dt, h, q, real_lo, real_hi, s1, sabs, dz, nb_ptr, nb_
     to its own slot, and the slots are read in particle order, so that the first bad
     particle and the counts before it are the serial pass's."""
     n = chunks(real_hi - real_lo)
-    chunk_bad = np.empty(n, dtype=np.int64)
-    chunk_not_finite = np.empty(n, dtype=np.bool_)
-    chunk_clamped = np.empty(n, dtype=np.int64)
-    chunk_outside = np.empty(n, dtype=np.int64)
-    chunk_excursion = np.empty(n)
+    chunk_bad, chunk_not_finite, chunk_clamped, chunk_outside, chunk_excursion = chunk_slots(n)
     for c in prange(n):
         lo = real_lo + c * CHUNK
         b, f, cl, o, e = particle_range(lo, min(real_hi, lo + CHUNK), dt, h, q, real_lo, real_hi, s1, sabs, dz,
